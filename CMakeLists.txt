@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.18)
+project(granosim VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GRANOSIM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(GRANOSIM_TESTS "Build the test suite" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CGAL REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)
+
+set(GRANOSIM_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion -Wpedantic)
+add_compile_definitions(GRANOSIM_VERSION="${PROJECT_VERSION}")
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O3 -march=x86-64-v2)
+endif()
+if(GRANOSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# core: the simulation library (no YAML, no HDF5). CGAL only in core/sample/delaunay.cpp.
+file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/core/*.cpp)
+add_library(granosim_core STATIC ${CORE_SOURCES})
+target_include_directories(granosim_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(granosim_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE CGAL::CGAL)
+target_compile_options(granosim_core PRIVATE ${GRANOSIM_WARNINGS})
+# CGAL headers are not -Wconversion clean: relax only for the one CGAL file.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/core/sample/delaunay.cpp PROPERTIES
+  COMPILE_OPTIONS "-Wno-conversion;-Wno-shadow;-Wno-pedantic")
+
+# io: decks (yaml-cpp), CSV, HDF5 + XDMF, summary.
+file(GLOB_RECURSE IO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/*.cpp)
+add_library(granosim_io STATIC ${IO_SOURCES})
+target_include_directories(granosim_io PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(granosim_io PUBLIC granosim_core yaml-cpp PRIVATE ${HDF5_C_LIBRARIES})
+target_compile_options(granosim_io PRIVATE ${GRANOSIM_WARNINGS})
+
+# app: the thin front end.
+file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/*.cpp)
+add_executable(granosim ${APP_SOURCES})
+target_link_libraries(granosim PRIVATE granosim_io CLI11::CLI11)
+target_compile_options(granosim PRIVATE ${GRANOSIM_WARNINGS})
+
+if(GRANOSIM_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

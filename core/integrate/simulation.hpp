@@ -1,0 +1,114 @@
+// The one time loop (STYLE.md "One time loop, with named stages"; DESIGN.md 3.3).
+//
+// Step order (velocity Verlet, world-frame angular velocity, isotropic spheres):
+//   1. half kick      v += dt/2 · F/m, ω += dt/2 · T/I           (damped forces)
+//   2. drift          x += dt · (v + (β−1) dt/2 · a), q ← exp(ω' dt/2) ⊗ q, renormalise
+//   3. prescribe      stages impose kinematics (boundary groups, indenter position)
+//   4. forces         beams (parallel, per beam) → gather per element in fixed order
+//   5. add_forces     stages add external forces (group loads, indenter contact)
+//   6. after_forces   stages evaluate failure criteria on this state
+//   7. half kick      v += dt/2 · F/m, ω += dt/2 · T/I
+//   8. constrain      stages fix velocity components
+//   9. observe        output callback every curve_every steps; stability guard
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/model/beam_law.hpp"
+#include "core/state/config.hpp"
+#include "core/state/state.hpp"
+
+namespace granosim {
+
+class Simulation;
+
+// A plug-in stage of the time loop. Scenes, boundary conditions, the indenter and the
+// failure criteria are stages; the loop itself is written once, in Simulation::run.
+class Stage {
+ public:
+  virtual ~Stage() = default;
+  virtual std::string name() const = 0;
+  virtual void prescribe(Simulation&) {}
+  virtual void add_forces(Simulation&) {}
+  virtual void after_forces(Simulation&) {}
+  virtual void constrain(Simulation&) {}
+  // Return true to end the run; reason is reported in the summary.
+  virtual bool wants_stop(const Simulation&, std::string& /*reason*/) { return false; }
+};
+
+struct RunResult {
+  std::int64_t steps = 0;
+  double time = 0.0;         // s, simulated
+  double wall_seconds = 0.0;
+  std::string stop_reason;
+};
+
+class Simulation {
+ public:
+  Simulation(Elements elements, Beams beams, const RunConfig& config);
+
+  // ---- state ----
+  Elements el;
+  Beams beams;
+  Incidence incidence;
+  BeamMaterial beam_material;
+  RunConfig config;
+  double dt = 0.0;         // s
+  double dt_stable = 0.0;  // s, min √(m_min / k_axial) over beams (stability estimate)
+  double time = 0.0;       // s
+  std::int64_t step = 0;
+  std::vector<Vec3> position0;  // m, positions at t = 0 (displacements, observers)
+  double beam_energy = 0.0;     // J, elastic energy of intact beams at the last evaluation
+  double external_work = 0.0;   // J, work of prescribed forces (bookkeeping for energy tests)
+  int threads = 1;
+  // Failure bookkeeping (filled by the failure stage, DESIGN.md 3.4).
+  std::vector<double> mean_stress;          // Pa, tr(σ_i)/3 per element (hydrostatic)
+  std::vector<std::int64_t> critical_step;  // step at which element became critical, −1
+  std::vector<std::int64_t> broken_step;    // per beam: step at which it broke, −1
+
+  // ---- stages ----
+  std::vector<std::unique_ptr<Stage>> stages;
+  Stage* add_stage(std::unique_ptr<Stage> s);
+  template <class T>
+  T* find_stage() const {
+    for (auto& s : stages)
+      if (auto* p = dynamic_cast<T*>(s.get())) return p;
+    return nullptr;
+  }
+
+  // ---- loop ----
+  // Called every curve_every steps (and at step 0 and the last step).
+  std::function<void(const Simulation&)> on_output;
+  // Called every field_every steps (and at step 0 and the last step), and on a blow-up.
+  std::function<void(const Simulation&)> on_snapshot;
+  // Progress: called about once a second of wall time with the fraction done (0..1).
+  std::function<void(const Simulation&, double fraction, double steps_per_second)> on_progress;
+
+  // Evaluate all forces on the current state (stages 4–6); used at t = 0 and by tests.
+  void compute_forces();
+  // One full step (1–8) without observers or guard.
+  void advance();
+  // Run until the stop condition; throws NumericalError on a detected blow-up (after the
+  // on_snapshot callback has written the last state).
+  RunResult run();
+
+  double kinetic_energy() const;  // J, translational + rotational
+  // Throws NumericalError if a NaN/Inf or a speed above the guard threshold is found.
+  void check_stability() const;
+  double guard_speed() const { return guard_speed_; }
+
+ private:
+  void beam_forces();  // per-beam loads, then per-element gather
+  void kick(double half_dt);
+  void drift();
+  std::vector<Mat3> rotation_;  // per element, refreshed before the beam loop
+  double guard_speed_ = 0.0;
+};
+
+// Time step estimate (DESIGN.md 3.3): min over intact beams of √(m_min / (EA/L0)).
+double stable_time_step(const Elements& el, const Beams& beams, const BeamMaterial& mat);
+
+}  // namespace granosim

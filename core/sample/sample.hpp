@@ -1,0 +1,66 @@
+// Discrete domain generation (DESIGN.md 3.1): the sample-builder interface.
+// A builder fills positions and radii; a bonding method adds beams; criteria are reported.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/state/config.hpp"
+#include "core/state/state.hpp"
+
+namespace granosim {
+
+// Geometric criteria of a discrete domain (paper section 2.2): fineness, volume fraction,
+// cardinal number, isotropy.
+struct SampleReport {
+  std::int64_t elements = 0;
+  std::int64_t beams = 0;
+  double volume_fraction = 0.0;    // Σ sphere volumes / shape volume
+  double cardinal_mean = 0.0;      // mean beams per element (each beam counted at both ends)
+  std::int64_t cardinal_min = 0;
+  std::int64_t cardinal_max = 0;
+  std::vector<std::int64_t> cardinal_histogram;  // [k] = elements with k beams
+  Mat3 fabric = Mat3::Zero();      // ⟨n⊗n⟩ over beams
+  double fabric_deviator = 0.0;    // ‖fabric − I/3‖ (Frobenius)
+  double radius_mean = 0.0, radius_min = 0.0, radius_max = 0.0, radius_std = 0.0;  // m
+  double mean_overlap = 0.0;       // m, mean overlap of touching pairs (random packings)
+  double max_overlap = 0.0;        // m
+  std::int64_t dropped_edges = 0;  // delaunay edges dropped by the length factor
+  double surface_fraction = 0.0;   // elements within one mean diameter of the shape boundary
+};
+
+struct Sample {
+  ShapeSpec shape;
+  std::vector<Vec3> position;  // m
+  std::vector<double> radius;  // m
+  std::vector<std::array<Index, 2>> bonds;  // element index pairs, i < j, sorted
+  SampleReport report;
+  // Only for samples loaded from a file (io/sample_file): orientations and beam reference
+  // data as saved. Empty for generated samples (identity orientations, stress-free refs
+  // computed at assembly). Beam radii are always recomputed from the deck's radius_ratio.
+  std::vector<Quat> orientation;
+  std::vector<BeamRef> beam_refs;
+  std::size_t size() const { return position.size(); }
+};
+
+// Builders. Each throws UserError for impossible parameters (message names the deck key).
+Sample build_lattice(const SampleSpec& spec);  // sc or hcp lattice filling the shape
+Sample build_list(const SampleSpec& spec);     // explicit element and beam lists
+Sample build_random(const SampleSpec& spec);   // random close packing (rcp_packing.cpp)
+
+// Bonding methods (replace sample.bonds).
+void bond_cutoff(Sample& s, double factor);           // centres closer than factor × (r1 + r2)
+void bond_contacts(Sample& s, double tolerance);      // touching pairs (gap < tolerance × r̄)
+void bond_delaunay(Sample& s, double hull_edge_factor);  // CGAL, the only CGAL file
+
+// Builder + bonding as the spec says (not for source = file: io/ loads those).
+Sample build_sample(const SampleSpec& spec);
+
+// Reorder elements along a Morton (Z-order) curve; bonds are remapped and re-sorted.
+void sort_spatially(Sample& s);
+
+// Fill s.report from the sample as it is.
+void compute_report(Sample& s);
+
+}  // namespace granosim
