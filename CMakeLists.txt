@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(granosim VERSION 0.1.0 LANGUAGES CXX)
+project(granosim VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -18,7 +18,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED)
 
-set(GRANOSIM_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion -Wpedantic)
+# -Wno-restrict: GCC 12 false positive on std::string concatenation at -O3 (GCC PR 105329).
+set(GRANOSIM_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion -Wpedantic -Wno-restrict)
 add_compile_definitions(GRANOSIM_VERSION="${PROJECT_VERSION}")
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-O3 -march=x86-64-v2)

@@ -1,7 +1,10 @@
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
 
-file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# GRANOSIM_TEST_GLOB narrows the test sources for development builds (default: all).
+set(GRANOSIM_TEST_GLOB "test_*.cpp" CACHE STRING "Test sources to build (glob in tests/)")
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${GRANOSIM_TEST_GLOB})
+list(APPEND TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_executable(granosim_tests ${TEST_SOURCES})
 target_link_libraries(granosim_tests PRIVATE granosim_io Catch2::Catch2)
 target_compile_definitions(granosim_tests PRIVATE

@@ -64,6 +64,10 @@ class Simulation {
   double beam_energy = 0.0;     // J, elastic energy of intact beams at the last evaluation
   double external_work = 0.0;   // J, work of prescribed forces (bookkeeping for energy tests)
   int threads = 1;
+  // Per-element fixed degrees of freedom: bits 0–2 translation x,y,z, bits 3–5 rotation.
+  // A fixed component keeps its velocity at zero; kFixAll elements are moved only by stages.
+  static constexpr std::uint8_t kFixAll = 0x3F;
+  std::vector<std::uint8_t> fixed;
   // Failure bookkeeping (filled by the failure stage, DESIGN.md 3.4).
   std::vector<double> mean_stress;          // Pa, tr(σ_i)/3 per element (hydrostatic)
   std::vector<std::int64_t> critical_step;  // step at which element became critical, −1

@@ -1,0 +1,309 @@
+#include "core/integrate/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <numbers>
+#include <cmath>
+#include <sstream>
+
+#include "core/state/error.hpp"
+
+namespace granosim {
+
+namespace {
+
+// Exact exponential map of a rotation vector: the unit quaternion of angle |w|.
+Quat rotation_quaternion(const Vec3& w) {
+  const double angle = w.norm();
+  if (angle < 1e-300) return Quat::Identity();
+  const double half = 0.5 * angle;
+  const Vec3 axis = w / angle;
+  const double s = std::sin(half);
+  return Quat(std::cos(half), s * axis.x(), s * axis.y(), s * axis.z());
+}
+
+// Cundall non-viscous ("local") damping: F − α |F| sign(v), per component.
+inline Vec3 local_damping(const Vec3& f, const Vec3& v, double alpha) {
+  Vec3 out;
+  for (int k = 0; k < 3; ++k) {
+    const double sv = (v[k] > 0.0) ? 1.0 : ((v[k] < 0.0) ? -1.0 : 0.0);
+    out[k] = f[k] - alpha * std::abs(f[k]) * sv;
+  }
+  return out;
+}
+
+}  // namespace
+
+double stable_time_step(const Elements& el, const Beams& beams, const BeamMaterial& mat) {
+  double dt = kInfinity;
+  for (std::size_t b = 0; b < beams.size(); ++b) {
+    if (!beams.intact[b]) continue;
+    const double m = std::min(el.mass[static_cast<std::size_t>(beams.first[b])],
+                              el.mass[static_cast<std::size_t>(beams.second[b])]);
+    dt = std::min(dt, std::sqrt(m / axial_stiffness(beams.ref[b], mat)));
+  }
+  return dt;
+}
+
+Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
+    : el(std::move(elements)), beams(std::move(beams_in)), config(cfg) {
+  incidence = Incidence::build(el.size(), beams);
+  beam_material = BeamMaterial::from(config.beam.young_modulus, config.beam.poisson_ratio);
+  dt_stable = stable_time_step(el, beams, beam_material);
+  const auto& in = config.integrator;
+  if (in.auto_time_step) {
+    if (!std::isfinite(dt_stable)) {
+      throw UserError(
+          "integrator.time_step: 'auto' needs at least one beam to estimate the time step; "
+          "give a fixed time step for a sample without beams");
+    }
+    dt = in.safety * dt_stable;
+  } else {
+    dt = in.time_step;
+  }
+  position0 = el.position;
+  fixed.assign(el.size(), 0);
+  rotation_.resize(el.size(), Mat3::Identity());
+  mean_stress.assign(el.size(), 0.0);
+  critical_step.assign(el.size(), -1);
+  broken_step.assign(beams.size(), -1);
+  // Runaway threshold: 0.2 × the bar wave speed √(E_μ/ρ) of the beams (no physical element
+  // of a quasi-static or indentation run comes near it), unless the deck gives one.
+  if (in.max_speed > 0.0) {
+    guard_speed_ = in.max_speed;
+  } else {
+    const double rho = el.size() ? el.mass[0] / (4.0 / 3.0 * std::numbers::pi * std::pow(el.radius[0], 3))
+                                 : config.material.density;
+    guard_speed_ = 0.2 * std::sqrt(std::max(config.beam.young_modulus, 1.0) / rho);
+  }
+}
+
+Stage* Simulation::add_stage(std::unique_ptr<Stage> s) {
+  stages.push_back(std::move(s));
+  return stages.back().get();
+}
+
+void Simulation::beam_forces() {
+  const auto n = static_cast<std::int64_t>(el.size());
+  const auto m = static_cast<std::int64_t>(beams.size());
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) rotation_[i] = el.orientation[i].toRotationMatrix();
+#pragma omp for schedule(static)
+    for (std::int64_t b = 0; b < m; ++b) {
+      if (!beams.intact[b]) {
+        beams.force1[b].setZero();
+        beams.torque1[b].setZero();
+        beams.torque2[b].setZero();
+        continue;
+      }
+      const auto i = static_cast<std::size_t>(beams.first[b]);
+      const auto j = static_cast<std::size_t>(beams.second[b]);
+      const BeamLoads L = beam_loads({el.position[i], rotation_[i]},
+                                     {el.position[j], rotation_[j]}, beams.ref[b], beam_material);
+      beams.force1[b] = L.force1;
+      beams.torque1[b] = L.torque1;
+      beams.torque2[b] = L.torque2;
+    }
+    // Gather per element in the fixed (increasing beam index) order of the incidence lists:
+    // the sums are the same for any thread count (no floating-point atomics).
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec3 f = Vec3::Zero();
+      Vec3 t = Vec3::Zero();
+      for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
+        const auto b = static_cast<std::size_t>(incidence.beam[k]);
+        if (incidence.side[k] == 0) {
+          f += beams.force1[b];
+          t += beams.torque1[b];
+        } else {
+          f -= beams.force1[b];
+          t += beams.torque2[b];
+        }
+      }
+      el.force[i] = f;
+      el.torque[i] = t;
+    }
+  }
+}
+
+void Simulation::compute_forces() {
+  beam_forces();
+  for (auto& s : stages) s->add_forces(*this);
+  for (auto& s : stages) s->after_forces(*this);
+}
+
+void Simulation::kick(double h) {
+  const auto n = static_cast<std::int64_t>(el.size());
+  const auto& in = config.integrator;
+  const bool local = in.damping == DampingKind::local;
+  const double alpha = in.alpha;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::uint8_t mask = fixed[i];
+    if (mask == kFixAll) continue;
+    Vec3 f = el.force[i];
+    Vec3 t = el.torque[i];
+    if (local) {
+      f = local_damping(f, el.velocity[i], alpha);
+      t = local_damping(t, el.angular_velocity[i], alpha);
+    }
+    Vec3& v = el.velocity[i];
+    Vec3& w = el.angular_velocity[i];
+    v += (h / el.mass[i]) * f;
+    w += (h / el.inertia[i]) * t;
+    for (int k = 0; k < 3; ++k) {
+      if (mask & (1u << k)) v[k] = 0.0;
+      if (mask & (8u << k)) w[k] = 0.0;
+    }
+  }
+}
+
+void Simulation::drift() {
+  const auto n = static_cast<std::int64_t>(el.size());
+  const auto& in = config.integrator;
+  // Damped velocity Verlet (DESIGN.md 3.3): x += dt v + β dt²/2 a; v already holds
+  // v + dt/2 a, so the extra term is (β − 1) dt²/2 a. β = 1 is plain velocity Verlet.
+  const double extra = (in.damping == DampingKind::beta) ? (in.beta - 1.0) * 0.5 * dt * dt : 0.0;
+  const double h = dt;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::uint8_t mask = fixed[i];
+    if (mask == kFixAll) continue;
+    Vec3 dx = h * el.velocity[i];
+    Vec3 dw = h * el.angular_velocity[i];
+    if (extra != 0.0) {
+      dx += (extra / el.mass[i]) * el.force[i];
+      dw += (extra / el.inertia[i]) * el.torque[i];
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (mask & (1u << k)) dx[k] = 0.0;
+      if (mask & (8u << k)) dw[k] = 0.0;
+    }
+    el.position[i] += dx;
+    // q ← exp(ω dt / 2) ⊗ q (quaternion exponential of the half rotation vector), renormalised.
+    Quat q = rotation_quaternion(dw) * el.orientation[i];
+    q.normalize();
+    el.orientation[i] = q;
+  }
+}
+
+void Simulation::advance() {
+  kick(0.5 * dt);
+  drift();
+  time += dt;
+  ++step;
+  for (auto& s : stages) s->prescribe(*this);
+  compute_forces();
+  kick(0.5 * dt);
+  for (auto& s : stages) s->constrain(*this);
+}
+
+double Simulation::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < el.size(); ++i) {
+    e += 0.5 * el.mass[i] * el.velocity[i].squaredNorm() +
+         0.5 * el.inertia[i] * el.angular_velocity[i].squaredNorm();
+  }
+  return e;
+}
+
+void Simulation::check_stability() const {
+  const auto n = static_cast<std::int64_t>(el.size());
+  double vmax = 0.0;
+  int bad = 0;
+#pragma omp parallel for schedule(static) reduction(max : vmax) reduction(| : bad)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const double v2 = el.velocity[i].squaredNorm();
+    const double w = el.angular_velocity[i].norm() * el.radius[i];
+    if (!el.position[i].allFinite() || !std::isfinite(v2) || !std::isfinite(w)) bad = 1;
+    vmax = std::max(vmax, std::max(std::sqrt(v2), w));
+  }
+  if (!bad && vmax <= guard_speed_) return;
+  std::ostringstream os;
+  os << "numerical instability at step " << step << " (t = " << time << " s): ";
+  if (bad) {
+    os << "non-finite positions or velocities";
+  } else {
+    os << "runaway kinetic energy, an element moves at " << vmax << " m/s (guard "
+       << guard_speed_ << " m/s, integrator.max_speed)";
+  }
+  os << ". Time step dt = " << dt << " s is " << dt / dt_stable
+     << " x the stability estimate sqrt(m/k) = " << dt_stable << " s";
+  if (dt > 0.3 * dt_stable) {
+    os << "; the time step is the likely cause: lower integrator.time_step or "
+          "integrator.safety (auto uses 0.1)";
+  } else {
+    os << "; the time step looks safe: check the damping setting (integrator.damping, "
+          "alpha, beta) and the imposed loads";
+  }
+  throw NumericalError(os.str());
+}
+
+RunResult Simulation::run() {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  const auto& stop = config.stop;
+  const auto& out = config.output;
+  RunResult res;
+  compute_forces();
+  if (on_output) on_output(*this);
+  if (on_snapshot) on_snapshot(*this);
+  auto last_progress = t0;
+  std::int64_t last_progress_step = 0;
+  std::int64_t last_output = 0, last_snapshot = 0;
+  try {
+    while (true) {
+      std::string reason;
+      if (step >= stop.max_steps) {
+        reason = "max_steps";
+      } else if (time >= stop.max_time) {
+        reason = "max_time";
+      } else {
+        for (auto& s : stages)
+          if (s->wants_stop(*this, reason)) break;
+      }
+      if (!reason.empty()) {
+        res.stop_reason = reason;
+        break;
+      }
+      advance();
+      if (step % config.integrator.guard_interval == 0) check_stability();
+      if (step % out.curve_every == 0 && on_output) {
+        on_output(*this);
+        last_output = step;
+      }
+      if (out.field_every > 0 && step % out.field_every == 0 && on_snapshot) {
+        on_snapshot(*this);
+        last_snapshot = step;
+      }
+      if (on_progress && (step & 63) == 0) {
+        const auto now = clock::now();
+        const double el_s = std::chrono::duration<double>(now - last_progress).count();
+        if (el_s >= 1.0) {
+          double frac = static_cast<double>(step) / static_cast<double>(stop.max_steps);
+          if (std::isfinite(stop.max_time)) frac = std::max(frac, time / stop.max_time);
+          on_progress(*this, std::min(frac, 1.0),
+                      static_cast<double>(step - last_progress_step) / el_s);
+          last_progress = now;
+          last_progress_step = step;
+        }
+      }
+    }
+    check_stability();
+  } catch (const NumericalError&) {
+    if (on_snapshot) on_snapshot(*this);
+    throw;
+  }
+  if (on_output && last_output != step) on_output(*this);
+  if (on_snapshot && last_snapshot != step) on_snapshot(*this);
+  res.steps = step;
+  res.time = time;
+  res.wall_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace granosim

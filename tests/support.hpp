@@ -1,0 +1,61 @@
+// Small helpers shared by the tests: hand-made samples and configs.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/integrate/simulation.hpp"
+#include "core/sample/sample.hpp"
+#include "core/scene/assemble.hpp"
+
+namespace granosim::test {
+
+inline RunConfig basic_config(double beam_modulus = 100e9, double radius_ratio = 0.5) {
+  RunConfig c;
+  c.material.density = 2200.0;
+  c.beam.young_modulus = beam_modulus;
+  c.beam.poisson_ratio = 0.3;
+  c.beam.radius_ratio = radius_ratio;
+  c.stop.max_steps = 100;
+  return c;
+}
+
+// A sample from explicit lists; volume fraction 1 so element density = material density.
+inline Sample list_sample(const std::vector<Vec3>& pos, const std::vector<double>& radius,
+                          const std::vector<std::array<Index, 2>>& bonds) {
+  Sample s;
+  s.position = pos;
+  s.radius = radius;
+  s.bonds = bonds;
+  s.report.volume_fraction = 1.0;
+  return s;
+}
+
+inline Simulation make_sim(const Sample& s, const RunConfig& c) {
+  State st = assemble(s, c.material, c.beam);
+  return Simulation(std::move(st.elements), std::move(st.beams), c);
+}
+
+// Simple cubic lattice n×n×n of spacing a, bonded to nearest neighbours.
+inline Sample cubic_sample(int n, double a) {
+  Sample s;
+  auto idx = [n](int i, int j, int k) { return static_cast<Index>((i * n + j) * n + k); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        s.position.emplace_back(a * i, a * j, a * k);
+        s.radius.push_back(0.5 * a);
+      }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        if (i + 1 < n) s.bonds.push_back({idx(i, j, k), idx(i + 1, j, k)});
+        if (j + 1 < n) s.bonds.push_back({idx(i, j, k), idx(i, j + 1, k)});
+        if (k + 1 < n) s.bonds.push_back({idx(i, j, k), idx(i, j, k + 1)});
+      }
+  s.report.volume_fraction = 1.0;
+  return s;
+}
+
+}  // namespace granosim::test

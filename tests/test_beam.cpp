@@ -1,0 +1,203 @@
+// Analytic single-beam tests of the cohesive Euler–Bernoulli beam law (DESIGN.md 3.2),
+// for random orientations of the pair and of the element frames.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "core/model/beam_law.hpp"
+#include "core/state/state.hpp"
+
+using namespace granosim;
+
+namespace {
+
+constexpr double kE = 100e9;  // Pa
+constexpr double kNu = 0.25;
+constexpr double kL = 2e-6;   // m
+constexpr double kR = 1e-6;   // element radius, m
+
+Vec3 random_unit(std::mt19937_64& g) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  return Vec3(n(g), n(g), n(g)).normalized();
+}
+
+Quat random_rotation(std::mt19937_64& g) {
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  return Quat(Eigen::AngleAxisd(u(g), random_unit(g)));
+}
+
+// Two elements at distance kL along a random direction, with random body frames.
+struct Pair {
+  Elements el;
+  BeamRef ref;
+  Vec3 n0;
+  BeamMaterial mat = BeamMaterial::from(kE, kNu);
+  Section sec = Section::of(0.0);
+
+  explicit Pair(std::mt19937_64& g) {
+    el.resize(2);
+    n0 = random_unit(g);
+    el.position[0] = Vec3(1e-6, -2e-6, 3e-6);
+    el.position[1] = el.position[0] + kL * n0;
+    el.orientation[0] = random_rotation(g);
+    el.orientation[1] = random_rotation(g);
+    el.radius = {kR, kR};
+    ref = make_beam_ref(el, 0, 1, 0.5);
+    sec = Section::of(ref.radius);
+  }
+  BeamLoads loads(const Vec3& p1, const Quat& q1, const Vec3& p2, const Quat& q2) const {
+    return beam_loads({p1, q1.toRotationMatrix()}, {p2, q2.toRotationMatrix()}, ref, mat);
+  }
+  BeamLoads loads() const {
+    return loads(el.position[0], el.orientation[0], el.position[1], el.orientation[1]);
+  }
+  double EA() const { return kE * sec.area; }
+  double EI() const { return kE * sec.inertia; }
+  double GJ() const { return mat.shear_modulus * sec.polar; }
+  // A unit vector ⊥ n0.
+  Vec3 transverse(std::mt19937_64& g) const {
+    const Vec3 a = random_unit(g);
+    return (a - a.dot(n0) * n0).normalized();
+  }
+};
+
+}  // namespace
+
+TEST_CASE("beam: zero loads under rigid translation and rotation", "[beam]") {
+  std::mt19937_64 g(1);
+  for (int trial = 0; trial < 50; ++trial) {
+    Pair p(g);
+    const Quat Q = random_rotation(g);
+    const Vec3 c = 1e-5 * random_unit(g);
+    const BeamLoads L = p.loads(Q * p.el.position[0] + c, Q * p.el.orientation[0],
+                                Q * p.el.position[1] + c, Q * p.el.orientation[1]);
+    // Round-off scale: the force of a unit strain is EA; moments scale with EA·L.
+    CHECK(L.force1.norm() < 1e-9 * p.EA());
+    CHECK(L.torque1.norm() < 1e-9 * p.EA() * kL);
+    CHECK(L.torque2.norm() < 1e-9 * p.EA() * kL);
+    CHECK(std::abs(L.energy) < 1e-15 * p.EA() * kL);
+  }
+}
+
+TEST_CASE("beam: force and moment balance to round-off", "[beam]") {
+  std::mt19937_64 g(2);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    Pair p(g);
+    // A large arbitrary deformation: both ends moved and rotated.
+    const Vec3 p1 = p.el.position[0] + 0.1 * kL * random_unit(g);
+    const Vec3 p2 = p.el.position[1] + 0.1 * kL * random_unit(g);
+    const Quat q1 = Quat(Eigen::AngleAxisd(0.3 * u(g), random_unit(g))) * p.el.orientation[0];
+    const Quat q2 = Quat(Eigen::AngleAxisd(0.3 * u(g), random_unit(g))) * p.el.orientation[1];
+    const BeamLoads L = p.loads(p1, q1, p2, q2);
+    const Vec3 f2 = -L.force1;
+    const Vec3 moment = p1.cross(L.force1) + p2.cross(f2) + L.torque1 + L.torque2;
+    const double scale = L.force1.norm() * (p1.norm() + p2.norm()) + L.torque1.norm() +
+                         L.torque2.norm();
+    REQUIRE(scale > 0.0);
+    CHECK(moment.norm() < 1e-13 * scale);
+    CHECK((L.force1 + f2).norm() == 0.0);
+  }
+}
+
+TEST_CASE("beam: axial stiffness EA/L0", "[beam]") {
+  std::mt19937_64 g(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    Pair p(g);
+    const double delta = 1e-6 * kL;
+    const BeamLoads L = p.loads(p.el.position[0], p.el.orientation[0],
+                                p.el.position[1] + delta * p.n0, p.el.orientation[1]);
+    const Vec3 expected = p.EA() * delta / kL * p.n0;  // element 1 pulled towards 2
+    CHECK((L.force1 - expected).norm() < 1e-6 * expected.norm());
+    CHECK(L.axial == Approx(p.EA() * delta / kL).epsilon(1e-9));
+    CHECK(L.torque1.norm() < 1e-9 * expected.norm() * kL);
+  }
+}
+
+TEST_CASE("beam: torsion stiffness GJ/L0", "[beam]") {
+  std::mt19937_64 g(4);
+  for (int trial = 0; trial < 20; ++trial) {
+    Pair p(g);
+    const double phi = 1e-5;  // rad, element 2 twisted about the beam axis
+    const Quat q2 = Quat(Eigen::AngleAxisd(phi, p.n0)) * p.el.orientation[1];
+    const BeamLoads L = p.loads(p.el.position[0], p.el.orientation[0], p.el.position[1], q2);
+    const double Mt = p.GJ() * phi / kL;
+    CHECK(L.twist_moment == Approx(Mt).epsilon(1e-6));
+    CHECK((L.torque2 + Mt * p.n0).norm() < 1e-6 * Mt);
+    CHECK((L.torque1 - Mt * p.n0).norm() < 1e-6 * Mt);
+    CHECK(L.force1.norm() < 1e-6 * Mt / kL);
+  }
+}
+
+TEST_CASE("beam: clamped ends with transverse offset, F = 12 EI delta / L^3", "[beam]") {
+  std::mt19937_64 g(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    Pair p(g);
+    const Vec3 t = p.transverse(g);
+    const double delta = 1e-6 * kL;
+    const BeamLoads L = p.loads(p.el.position[0], p.el.orientation[0],
+                                p.el.position[1] + delta * t, p.el.orientation[1]);
+    const double F = 12.0 * p.EI() * delta / (kL * kL * kL);
+    // Element 2 is pushed back (−t), element 1 pulled along +t.
+    CHECK((L.force1 - F * t).norm() < 1e-5 * F);
+    // Each clamped end carries the moment 6 EI δ / L².
+    const double M = 6.0 * p.EI() * delta / (kL * kL);
+    CHECK(L.moment1.norm() == Approx(M).epsilon(1e-5));
+    CHECK(L.moment2.norm() == Approx(M).epsilon(1e-5));
+  }
+}
+
+TEST_CASE("beam: cantilever tip load, delta = FL^3/(3EI), theta = FL^2/(2EI)", "[beam]") {
+  std::mt19937_64 g(6);
+  for (int trial = 0; trial < 10; ++trial) {
+    Pair p(g);
+    const Vec3 t = p.transverse(g);
+    const double F = 1e-6 * 3.0 * p.EI() / (kL * kL);  // δ/L = 1e-6: geometrically linear
+    // Solve equilibrium of the free tip (element 2): f2 + F t = 0 and T2 = 0, by Newton on
+    // (u, r): tip displacement and rotation vector, with a finite-difference Jacobian.
+    Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+    auto residual = [&](const Eigen::Matrix<double, 6, 1>& s) {
+      const Vec3 u = s.head<3>() * kL;
+      const Vec3 r = s.tail<3>();
+      const Quat dq = r.norm() > 0 ? Quat(Eigen::AngleAxisd(r.norm(), r.normalized()))
+                                   : Quat::Identity();
+      const BeamLoads L = p.loads(p.el.position[0], p.el.orientation[0], p.el.position[1] + u,
+                                  dq * p.el.orientation[1]);
+      Eigen::Matrix<double, 6, 1> res;
+      res.head<3>() = (-L.force1 + F * t) / F;
+      res.tail<3>() = L.torque2 / (F * kL);
+      return res;
+    };
+    for (int it = 0; it < 8; ++it) {
+      const auto r0 = residual(x);
+      if (r0.norm() < 1e-10) break;
+      Eigen::Matrix<double, 6, 6> J;
+      for (int k = 0; k < 6; ++k) {
+        auto xp = x;
+        const double h = 1e-9;
+        xp[k] += h;
+        J.col(k) = (residual(xp) - r0) / h;
+      }
+      x -= J.fullPivLu().solve(r0);
+    }
+    REQUIRE(residual(x).norm() < 1e-6);
+    const Vec3 u = x.head<3>() * kL;
+    const double delta = F * kL * kL * kL / (3.0 * p.EI());
+    const double theta = F * kL * kL / (2.0 * p.EI());
+    CHECK(u.dot(t) == Approx(delta).epsilon(1e-4));
+    CHECK(x.tail<3>().norm() == Approx(theta).epsilon(1e-4));
+    // The tip rotates about n0 × t (bending towards t).
+    CHECK(x.tail<3>().normalized().dot(p.n0.cross(t)) == Approx(1.0).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("beam: end rotation is robust for tiny and large angles", "[beam]") {
+  const Vec3 n = Vec3::UnitX();
+  CHECK(end_rotation(n, n).norm() == 0.0);
+  const double a = 1e-12;
+  const Vec3 e(std::cos(a), std::sin(a), 0.0);
+  CHECK(end_rotation(n, e).z() == Approx(a).epsilon(1e-9));
+  const double b = 2.5;
+  const Vec3 e2(std::cos(b), std::sin(b), 0.0);
+  CHECK(end_rotation(n, e2).z() == Approx(b).epsilon(1e-12));
+}

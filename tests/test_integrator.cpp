@@ -1,0 +1,230 @@
+// Integrator tests (DESIGN.md 3.3): rotation update, order of accuracy, energy conservation,
+// damping laws, stability guard, thread-count determinism.
+#include <catch2/catch.hpp>
+#include <omp.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "core/measure/observers.hpp"
+#include "core/scene/boundary.hpp"
+#include "core/state/error.hpp"
+#include "support.hpp"
+
+using namespace granosim;
+using granosim::test::basic_config;
+using granosim::test::make_sim;
+
+namespace {
+
+// Two elements joined by one beam along x; element 0 clamped (all DOFs fixed).
+Simulation axial_oscillator(const RunConfig& c) {
+  const double a = 2e-6;
+  auto s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0)}, {0.5 * a, 0.5 * a}, {{0, 1}});
+  Simulation sim = make_sim(s, c);
+  sim.fixed[0] = Simulation::kFixAll;
+  return sim;
+}
+
+double axial_omega(const Simulation& sim) {
+  return std::sqrt(axial_stiffness(sim.beams.ref[0], sim.beam_material) / sim.el.mass[1]);
+}
+
+}  // namespace
+
+TEST_CASE("integrator: free rotation keeps a unit quaternion and the exact angle",
+          "[integrator]") {
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-3;
+  auto s = test::list_sample({Vec3::Zero()}, {1e-6}, {});
+  Simulation sim = make_sim(s, c);
+  const Vec3 axis = Vec3(1, 2, -0.5).normalized();
+  const double rate = 7.3;  // rad/s
+  sim.el.angular_velocity[0] = rate * axis;
+  const int n = 10000;
+  for (int k = 0; k < n; ++k) sim.advance();
+  const Quat q = sim.el.orientation[0];
+  CHECK(q.norm() == Approx(1.0).epsilon(1e-14));
+  const Quat expected(Eigen::AngleAxisd(rate * n * 1e-3, axis));
+  CHECK(q.angularDistance(expected) < 1e-9);
+}
+
+TEST_CASE("integrator: velocity Verlet is second-order on an oscillator", "[integrator]") {
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  std::vector<double> errors;
+  double w = 0.0;
+  for (double frac : {0.1, 0.05, 0.025}) {
+    Simulation probe = axial_oscillator(c);
+    w = axial_omega(probe);
+    c.integrator.time_step = frac / w;
+    Simulation sim = axial_oscillator(c);
+    const double amp = 1e-4 * sim.beams.ref[0].length0;
+    sim.el.position[1].x() += amp;
+    sim.compute_forces();
+    // End a quarter period after 3 cycles, where x(t) is most sensitive to the phase error.
+    const double T = 3.25 * 2.0 * std::numbers::pi / w;
+    const auto steps = static_cast<int>(std::round(T / c.integrator.time_step));
+    for (int k = 0; k < steps; ++k) sim.advance();
+    const double x = sim.el.position[1].x() - sim.position0[1].x();
+    errors.push_back(std::abs(x - amp * std::cos(w * sim.time)) / amp);
+  }
+  INFO("errors " << errors[0] << " " << errors[1] << " " << errors[2]);
+  CHECK(errors[0] / errors[1] == Approx(4.0).epsilon(0.1));
+  CHECK(errors[1] / errors[2] == Approx(4.0).epsilon(0.1));
+}
+
+TEST_CASE("integrator: undamped bonded lattice conserves energy over 1e5 steps",
+          "[integrator]") {
+  RunConfig c = basic_config();
+  auto s = test::cubic_sample(3, 2e-6);
+  Simulation sim = make_sim(s, c);
+  // Small random velocities (deterministic): a mix of all modes, translation and rotation.
+  std::uint64_t st = 12345;
+  auto rnd = [&st]() {
+    st = st * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(st >> 11) / 9007199254740992.0 - 0.5;
+  };
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    sim.el.velocity[i] = 1e-2 * Vec3(rnd(), rnd(), rnd());
+    sim.el.angular_velocity[i] = 1e4 * Vec3(rnd(), rnd(), rnd());
+  }
+  sim.compute_forces();
+  const double e0 = sim.kinetic_energy() + elastic_energy(sim);
+  double emin = e0, emax = e0;
+  std::vector<double> samples;
+  for (int k = 1; k <= 100000; ++k) {
+    sim.advance();
+    if (k % 100 == 0) {
+      const double e = sim.kinetic_energy() + elastic_energy(sim);
+      emin = std::min(emin, e);
+      emax = std::max(emax, e);
+      samples.push_back(e);
+    }
+  }
+  // Bounded: symplectic fluctuation at dt = 0.1 √(m/k) stays within 1 %.
+  CHECK((emax - emin) / e0 < 1e-2);
+  // No drift: mean over the last tenth equals the mean over the first tenth.
+  const std::size_t tenth = samples.size() / 10;
+  double first = 0, last = 0;
+  for (std::size_t k = 0; k < tenth; ++k) {
+    first += samples[k];
+    last += samples[samples.size() - 1 - k];
+  }
+  CHECK(std::abs(last - first) / first < 1e-3);
+}
+
+TEST_CASE("integrator: local damping removes the designed share per half cycle",
+          "[integrator][damping]") {
+  // m x'' = F − α|F| sign(v), F = −kx: over a half cycle the amplitude shrinks by
+  // √((1 − α)/(1 + α)) (energy ½kA²(1−α) gained towards 0, ½kA'²(1+α) lost after).
+  RunConfig c = basic_config();
+  c.integrator.damping = DampingKind::local;
+  c.integrator.alpha = 0.1;
+  c.integrator.safety = 0.01;
+  Simulation sim = axial_oscillator(c);
+  const double amp = 1e-4 * sim.beams.ref[0].length0;
+  sim.el.position[1].x() += amp;
+  sim.compute_forces();
+  std::vector<double> peaks;
+  double prev = amp, prev2 = amp;
+  for (int k = 0; k < 200000 && peaks.size() < 4; ++k) {
+    sim.advance();
+    const double x = std::abs(sim.el.position[1].x() - sim.position0[1].x());
+    if (prev > x && prev >= prev2 && k > 2) peaks.push_back(prev);
+    prev2 = prev;
+    prev = x;
+  }
+  REQUIRE(peaks.size() == 4);
+  const double ratio = std::sqrt(0.9 / 1.1);
+  CHECK(peaks[0] / amp == Approx(ratio).epsilon(0.01));
+  CHECK(peaks[3] / peaks[2] == Approx(ratio).epsilon(0.01));
+}
+
+TEST_CASE("integrator: beta damping decays at the designed rate", "[integrator][damping]") {
+  // Linear oscillator, h = ω dt: one step of x += h v + β h²/2 a has determinant
+  // 1 + h²(1 − β)/2, so the amplitude decays as (1 + h²(1 − β)/2)^{n/2}.
+  RunConfig c = basic_config();
+  c.integrator.damping = DampingKind::beta;
+  c.integrator.beta = 3.0;
+  c.integrator.auto_time_step = false;
+  Simulation probe = axial_oscillator(c);
+  const double w = axial_omega(probe);
+  const double h = 0.05;
+  c.integrator.time_step = h / w;
+  Simulation sim = axial_oscillator(c);
+  const double amp = 1e-4 * sim.beams.ref[0].length0;
+  sim.el.position[1].x() += amp;
+  sim.compute_forces();
+  const int steps = static_cast<int>(20 * 2 * std::numbers::pi / h);
+  double envelope = 0.0;
+  const int window = static_cast<int>(2 * std::numbers::pi / h) + 2;
+  for (int k = 1; k <= steps + window; ++k) {
+    sim.advance();
+    if (k > steps) {
+      const double x = sim.el.position[1].x() - sim.position0[1].x();
+      const double v = sim.el.velocity[1].x();
+      envelope = std::max(envelope, std::sqrt(x * x + v * v / (w * w)));
+    }
+  }
+  const double expected = std::pow(1.0 + h * h * (1.0 - 3.0) / 2.0, 0.5 * steps);  // envelope peaks at the window start
+  CHECK(envelope / amp == Approx(expected).epsilon(0.03));
+  CHECK(envelope / amp < 0.2);  // it really damps
+}
+
+TEST_CASE("integrator: a time step above the stability limit is caught by the guard",
+          "[integrator][guard]") {
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = true;
+  c.integrator.safety = 3.0;  // 3 × √(m/k): far beyond 2/ω_max
+  c.stop.max_steps = 100000;
+  c.integrator.guard_interval = 10;
+  Simulation sim = make_sim(test::cubic_sample(3, 2e-6), c);
+  sim.el.velocity[0] = Vec3(1e-3, 0, 0);
+  bool snapshot = false;
+  sim.on_snapshot = [&snapshot](const Simulation& s) { snapshot = s.step > 0; };
+  try {
+    sim.run();
+    FAIL("no NumericalError");
+  } catch (const NumericalError& e) {
+    const std::string msg = e.what();
+    CHECK_THAT(msg, Catch::Contains("time step is the likely cause"));
+    CHECK(snapshot);
+  }
+}
+
+TEST_CASE("integrator: results are identical for 1 and 2 threads", "[integrator][determinism]") {
+  RunConfig c = basic_config();
+  GroupSpec pull;
+  pull.name = "right";
+  pull.region.kind = RegionKind::face;
+  pull.region.face_axis = 0;
+  pull.region.face_side = 1;
+  pull.region.thickness = 1.5e-6;
+  pull.has_velocity = true;
+  pull.velocity = Vec3(0.5, 0.1, 0);
+  GroupSpec hold = pull;
+  hold.name = "left";
+  hold.region.face_side = -1;
+  hold.has_velocity = false;
+  hold.fix_translation = {true, true, true};
+  c.groups = {hold, pull};
+  std::vector<std::vector<Vec3>> results;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    Simulation sim = make_sim(test::cubic_sample(8, 2e-6), c);
+    sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+    sim.el.angular_velocity[5] = Vec3(1e5, -2e5, 3e5);
+    for (int k = 0; k < 300; ++k) sim.advance();
+    std::vector<Vec3> r = sim.el.position;
+    r.insert(r.end(), sim.el.angular_velocity.begin(), sim.el.angular_velocity.end());
+    results.push_back(r);
+  }
+  omp_set_num_threads(omp_get_num_procs());
+  REQUIRE(results[0].size() == results[1].size());
+  bool identical = true;
+  for (std::size_t i = 0; i < results[0].size(); ++i)
+    identical = identical && (results[0][i].array() == results[1][i].array()).all();
+  CHECK(identical);
+}
