@@ -60,7 +60,18 @@ Sample build_sample(const SampleSpec& spec);
 // Reorder elements along a Morton (Z-order) curve; bonds are remapped and re-sorted.
 void sort_spatially(Sample& s);
 
-// Fill s.report from the sample as it is.
+// Fill s.report from the sample as it is (report.dropped_edges is kept: bond_delaunay sets it).
 void compute_report(Sample& s);
+
+// Throws UserError (naming sample.size, sample.radius or sample.length) unless the shape has
+// positive finite dimensions.
+void validate_shape(const ShapeSpec& shape);
+
+// Unit direction (x_j − x_i)/|x_j − x_i| of every bond (i, j), in bond order; for the fabric
+// plots (scripts/plot_fabric).
+std::vector<Vec3> beam_directions(const Sample& s);
+
+// Gap tolerance of bonding = contacts in build_sample, in units of the mean radius.
+constexpr double kContactTolerance = 0.05;
 
 }  // namespace granosim

@@ -1,0 +1,183 @@
+// Spatial sorting and the geometric criteria of a sample (paper section 2.2: fineness,
+// volume fraction, cardinal number, isotropy).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <numeric>
+#include <utility>
+
+#include "core/sample/cell_grid.hpp"
+#include "core/sample/sample.hpp"
+#include "core/state/error.hpp"
+
+namespace granosim {
+
+namespace {
+
+// Spreads the low 21 bits of v so that bit b lands at bit 3b.
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0x1fffffULL;
+  v = (v | (v << 32)) & 0x1f00000000ffffULL;
+  v = (v | (v << 16)) & 0x1f0000ff0000ffULL;
+  v = (v | (v << 8)) & 0x100f00f00f00f00fULL;
+  v = (v | (v << 4)) & 0x10c30c30c30c30c3ULL;
+  v = (v | (v << 2)) & 0x1249249249249249ULL;
+  return v;
+}
+
+}  // namespace
+
+void sort_spatially(Sample& s) {
+  const std::size_t n = s.size();
+  GRANOSIM_CHECK(s.radius.size() == n, "radius and position arrays differ in size");
+  if (n == 0) return;
+  Vec3 lo = s.position[0], hi = s.position[0];
+  for (const Vec3& p : s.position) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // One common scale for the three axes keeps the curve's cells cubic.
+  const double extent = std::max((hi - lo).maxCoeff(), 1e-300);
+  const double scale = static_cast<double>((1u << 21) - 1) / extent;
+  std::vector<std::pair<std::uint64_t, Index>> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 q = (s.position[i] - lo) * scale;
+    std::uint64_t code = 0;
+    for (int a = 0; a < 3; ++a)
+      code |= spread_bits(static_cast<std::uint64_t>(std::clamp(q[a], 0.0, 2097151.0))) << a;
+    key[i] = {code, static_cast<Index>(i)};
+  }
+  std::sort(key.begin(), key.end());  // ties broken by the old index: deterministic
+
+  std::vector<Index> new_of(n);
+  std::vector<Vec3> position(n);
+  std::vector<double> radius(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto old = static_cast<std::size_t>(key[k].second);
+    new_of[old] = static_cast<Index>(k);
+    position[k] = s.position[old];
+    radius[k] = s.radius[old];
+  }
+  s.position = std::move(position);
+  s.radius = std::move(radius);
+  if (s.orientation.size() == n) {
+    std::vector<Quat> orientation(n);
+    for (std::size_t k = 0; k < n; ++k)
+      orientation[k] = s.orientation[static_cast<std::size_t>(key[k].second)];
+    s.orientation = std::move(orientation);
+  }
+
+  // Bonds: remap, put i < j (swapping the saved end data with the ends), sort.
+  const bool refs = !s.beam_refs.empty();
+  GRANOSIM_CHECK(!refs || s.beam_refs.size() == s.bonds.size(), "beam_refs and bonds differ");
+  for (std::size_t b = 0; b < s.bonds.size(); ++b) {
+    auto& bond = s.bonds[b];
+    bond = {new_of[static_cast<std::size_t>(bond[0])], new_of[static_cast<std::size_t>(bond[1])]};
+    if (bond[0] > bond[1]) {
+      std::swap(bond[0], bond[1]);
+      if (refs) {
+        std::swap(s.beam_refs[b].dir1, s.beam_refs[b].dir2);
+        std::swap(s.beam_refs[b].perp1, s.beam_refs[b].perp2);
+      }
+    }
+  }
+  std::vector<std::size_t> order(s.bonds.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return s.bonds[a] != s.bonds[b] ? s.bonds[a] < s.bonds[b] : a < b;
+  });
+  std::vector<std::array<Index, 2>> bonds(s.bonds.size());
+  for (std::size_t k = 0; k < order.size(); ++k) bonds[k] = s.bonds[order[k]];
+  s.bonds = std::move(bonds);
+  if (refs) {
+    std::vector<BeamRef> beam_refs(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) beam_refs[k] = s.beam_refs[order[k]];
+    s.beam_refs = std::move(beam_refs);
+  }
+}
+
+std::vector<Vec3> beam_directions(const Sample& s) {
+  std::vector<Vec3> dirs(s.bonds.size());
+  for (std::size_t b = 0; b < s.bonds.size(); ++b) {
+    const Vec3 d = s.position[static_cast<std::size_t>(s.bonds[b][1])] -
+                   s.position[static_cast<std::size_t>(s.bonds[b][0])];
+    const double len = d.norm();
+    dirs[b] = len > 0.0 ? Vec3(d / len) : Vec3::Zero();
+  }
+  return dirs;
+}
+
+void compute_report(Sample& s) {
+  SampleReport& r = s.report;
+  const std::size_t n = s.size();
+  GRANOSIM_CHECK(s.radius.size() == n, "radius and position arrays differ in size");
+  const std::int64_t dropped = r.dropped_edges;  // set by bond_delaunay, kept
+  r = SampleReport{};
+  r.dropped_edges = dropped;
+  r.elements = static_cast<std::int64_t>(n);
+  r.beams = static_cast<std::int64_t>(s.bonds.size());
+  if (n == 0) return;
+
+  // Radii and volume fraction.
+  double sum = 0.0, sum2 = 0.0, volume = 0.0;
+  r.radius_min = s.radius[0];
+  r.radius_max = s.radius[0];
+  for (double ri : s.radius) {
+    sum += ri;
+    sum2 += ri * ri;
+    volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
+    r.radius_min = std::min(r.radius_min, ri);
+    r.radius_max = std::max(r.radius_max, ri);
+  }
+  const double dn = static_cast<double>(n);
+  r.radius_mean = sum / dn;
+  r.radius_std = std::sqrt(std::max(0.0, sum2 / dn - r.radius_mean * r.radius_mean));
+  const double shape_volume = s.shape.volume();
+  r.volume_fraction = shape_volume > 0.0 ? volume / shape_volume : 0.0;
+
+  // Cardinal number (each beam counted at both ends) and fabric ⟨n⊗n⟩.
+  std::vector<std::int64_t> degree(n, 0);
+  Mat3 fabric = Mat3::Zero();
+  for (const auto& bond : s.bonds) {
+    ++degree[static_cast<std::size_t>(bond[0])];
+    ++degree[static_cast<std::size_t>(bond[1])];
+    const Vec3 d = s.position[static_cast<std::size_t>(bond[1])] -
+                   s.position[static_cast<std::size_t>(bond[0])];
+    const double len2 = d.squaredNorm();
+    if (len2 > 0.0) fabric += d * d.transpose() / len2;
+  }
+  r.cardinal_mean = 2.0 * static_cast<double>(s.bonds.size()) / dn;
+  r.cardinal_min = *std::min_element(degree.begin(), degree.end());
+  r.cardinal_max = *std::max_element(degree.begin(), degree.end());
+  r.cardinal_histogram.assign(static_cast<std::size_t>(r.cardinal_max) + 1, 0);
+  for (std::int64_t k : degree) ++r.cardinal_histogram[static_cast<std::size_t>(k)];
+  if (!s.bonds.empty()) {
+    r.fabric = fabric / static_cast<double>(s.bonds.size());
+    r.fabric_deviator = (r.fabric - Mat3::Identity() / 3.0).norm();
+  }
+
+  // Overlaps of all touching pairs (bonded or not).
+  const auto touching = detail::find_pairs(
+      s.position, 2.0 * r.radius_max, [&](std::size_t i, std::size_t j, double d2) {
+        const double reach = s.radius[i] + s.radius[j];
+        return d2 < reach * reach;
+      });
+  double overlap_sum = 0.0;
+  for (const auto& pair : touching) {
+    const auto i = static_cast<std::size_t>(pair[0]), j = static_cast<std::size_t>(pair[1]);
+    const double overlap = s.radius[i] + s.radius[j] - (s.position[i] - s.position[j]).norm();
+    overlap_sum += overlap;
+    r.max_overlap = std::max(r.max_overlap, overlap);
+  }
+  if (!touching.empty()) r.mean_overlap = overlap_sum / static_cast<double>(touching.size());
+
+  // Surface elements: centre within one mean diameter of the shape boundary.
+  if (shape_volume > 0.0) {
+    std::size_t surface = 0;
+    for (const Vec3& p : s.position) surface += s.shape.contains(p, 2.0 * r.radius_mean) ? 0 : 1;
+    r.surface_fraction = static_cast<double>(surface) / dn;
+  }
+}
+
+}  // namespace granosim

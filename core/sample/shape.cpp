@@ -1,0 +1,75 @@
+// Sample shapes (DESIGN.md 3.1): a box spanning [0, size], or a cylinder of axis x from
+// x = 0 to length, centred on y = z = 0.
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "core/sample/cell_grid.hpp"
+#include "core/sample/sample.hpp"
+#include "core/state/error.hpp"
+
+namespace granosim {
+
+double ShapeSpec::volume() const {
+  if (kind == ShapeKind::box) return size.x() * size.y() * size.z();
+  return std::numbers::pi * radius * radius * length;
+}
+
+Vec3 ShapeSpec::lower() const {
+  if (kind == ShapeKind::box) return Vec3::Zero();
+  return {0.0, -radius, -radius};
+}
+
+Vec3 ShapeSpec::upper() const {
+  if (kind == ShapeKind::box) return size;
+  return {length, radius, radius};
+}
+
+bool ShapeSpec::contains(const Vec3& p, double margin) const {
+  if (kind == ShapeKind::box) {
+    for (int a = 0; a < 3; ++a)
+      if (!(p[a] >= margin && p[a] <= size[a] - margin)) return false;
+    return true;
+  }
+  if (!(p.x() >= margin && p.x() <= length - margin)) return false;
+  const double rho = radius - margin;
+  return rho >= 0.0 && p.y() * p.y() + p.z() * p.z() <= rho * rho;
+}
+
+namespace detail {
+
+std::string format_vec(const Vec3& v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
+  return os.str();
+}
+
+double shape_min_extent(const ShapeSpec& shape) {
+  if (shape.kind == ShapeKind::box) return shape.size.minCoeff();
+  return std::min(2.0 * shape.radius, shape.length);
+}
+
+}  // namespace detail
+
+void validate_shape(const ShapeSpec& shape) {
+  std::ostringstream os;
+  os.precision(6);
+  if (shape.kind == ShapeKind::box) {
+    if (!(shape.size.minCoeff() > 0.0) || !shape.size.allFinite())
+      throw UserError("sample.size: box edge lengths must be positive, found " +
+                      detail::format_vec(shape.size));
+    return;
+  }
+  if (!(shape.radius > 0.0) || !std::isfinite(shape.radius)) {
+    os << "sample.radius: cylinder radius must be positive, found " << shape.radius;
+    throw UserError(os.str());
+  }
+  if (!(shape.length > 0.0) || !std::isfinite(shape.length)) {
+    os << "sample.length: cylinder length must be positive, found " << shape.length;
+    throw UserError(os.str());
+  }
+}
+
+}  // namespace granosim

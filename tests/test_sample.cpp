@@ -1,0 +1,221 @@
+// Sample builders (DESIGN.md 3.1): lattices, lists, random close packing, bonding methods
+// and the geometric criteria of the report.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "core/sample/sample.hpp"
+#include "core/state/error.hpp"
+
+using namespace granosim;
+using Catch::Matchers::Contains;
+
+namespace {
+
+constexpr double kSpacing = 1e-6;  // m
+
+SampleSpec box_spec(double x, double y, double z) {
+  SampleSpec spec;
+  spec.shape.kind = ShapeKind::box;
+  spec.shape.size = Vec3(x, y, z);
+  return spec;
+}
+
+SampleSpec cylinder_spec(double radius, double length) {
+  SampleSpec spec;
+  spec.shape.kind = ShapeKind::cylinder;
+  spec.shape.radius = radius;
+  spec.shape.length = length;
+  return spec;
+}
+
+// Beams per element, each beam counted at both ends.
+std::vector<int> degrees(const Sample& s) {
+  std::vector<int> d(s.size(), 0);
+  for (const auto& b : s.bonds) {
+    ++d[static_cast<std::size_t>(b[0])];
+    ++d[static_cast<std::size_t>(b[1])];
+  }
+  return d;
+}
+
+// Elements at least two spacings away from every face of the shape.
+bool interior(const Sample& s, std::size_t i, double depth) {
+  return s.shape.contains(s.position[i], depth);
+}
+
+bool all_inside(const Sample& s, double rel_tol) {
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!s.shape.contains(s.position[i], s.radius[i] * (1.0 - rel_tol))) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("shape volume, bounds and containment", "[sample]") {
+  ShapeSpec box;
+  box.size = Vec3(2.0, 3.0, 4.0);
+  CHECK(box.volume() == Approx(24.0));
+  CHECK(box.lower() == Vec3::Zero());
+  CHECK(box.upper() == Vec3(2.0, 3.0, 4.0));
+  CHECK(box.contains(Vec3(1.0, 1.0, 1.0), 0.5));
+  CHECK_FALSE(box.contains(Vec3(1.0, 1.0, 1.0), 1.01));
+  CHECK_FALSE(box.contains(Vec3(-0.1, 1.0, 1.0), 0.0));
+
+  ShapeSpec cyl;
+  cyl.kind = ShapeKind::cylinder;
+  cyl.radius = 1.0;
+  cyl.length = 5.0;
+  CHECK(cyl.volume() == Approx(M_PI * 5.0));
+  CHECK(cyl.lower() == Vec3(0.0, -1.0, -1.0));
+  CHECK(cyl.upper() == Vec3(5.0, 1.0, 1.0));
+  CHECK(cyl.contains(Vec3(2.5, 0.5, 0.5), 0.25));
+  CHECK_FALSE(cyl.contains(Vec3(2.5, 0.6, 0.6), 0.25));
+  CHECK_FALSE(cyl.contains(Vec3(0.1, 0.0, 0.0), 0.25));
+}
+
+TEST_CASE("simple cubic lattice fills a box with the right counts", "[sample]") {
+  SampleSpec spec = box_spec(10 * kSpacing, 6 * kSpacing, 4.5 * kSpacing);
+  spec.source = SampleSource::lattice;
+  spec.lattice = LatticeKind::sc;
+  spec.spacing = kSpacing;
+  spec.bonding = BondingKind::cutoff;
+  spec.bond_cutoff = 1.05;
+  const Sample s = build_sample(spec);
+  CHECK(s.size() == 10u * 6u * 4u);
+  CHECK(all_inside(s, 1e-6));
+  // Beams of an n1×n2×n3 grid: (n1−1)n2n3 + n1(n2−1)n3 + n1n2(n3−1).
+  CHECK(s.bonds.size() == 9u * 6u * 4u + 10u * 5u * 4u + 10u * 6u * 3u);
+  const auto d = degrees(s);
+  int interior_count = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (interior(s, i, 1.2 * kSpacing)) {
+      CHECK(d[i] == 6);
+      ++interior_count;
+    }
+  CHECK(interior_count > 0);
+  CHECK(s.report.cardinal_max == 6);
+  CHECK(s.report.cardinal_min == 3);
+  CHECK(s.report.radius_mean == Approx(0.5 * kSpacing));
+  CHECK(s.report.volume_fraction == Approx(240 * M_PI / 6.0 / (10 * 6 * 4.5)));
+  CHECK(s.report.fabric_deviator < 0.05);  // sc fabric is close to I/3
+}
+
+TEST_CASE("hcp lattice has 12 neighbours inside and spheres inside the shape", "[sample]") {
+  for (ShapeKind kind : {ShapeKind::box, ShapeKind::cylinder}) {
+    SampleSpec spec = kind == ShapeKind::box ? box_spec(9 * kSpacing, 8 * kSpacing, 7 * kSpacing)
+                                             : cylinder_spec(4 * kSpacing, 10 * kSpacing);
+    spec.source = SampleSource::lattice;
+    spec.lattice = LatticeKind::hcp;
+    spec.spacing = kSpacing;
+    spec.bonding = BondingKind::cutoff;
+    spec.bond_cutoff = 1.01;
+    const Sample s = build_sample(spec);
+    CHECK(all_inside(s, 1e-6));
+    const auto d = degrees(s);
+    int interior_count = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (interior(s, i, 1.6 * kSpacing)) {
+        CHECK(d[i] == 12);
+        ++interior_count;
+      }
+    CHECK(interior_count > 10);
+    CHECK(s.report.cardinal_max == 12);
+    // hcp packs at π/(3√2) ≈ 0.74 in the bulk; the faces lower it.
+    CHECK(s.report.volume_fraction > 0.45);
+    CHECK(s.report.volume_fraction < 0.7405);
+    CHECK(s.report.surface_fraction > 0.0);
+    CHECK(s.report.surface_fraction < 1.0);
+  }
+}
+
+TEST_CASE("hcp lattice count in a large box matches the density", "[sample]") {
+  SampleSpec spec = box_spec(30 * kSpacing, 30 * kSpacing, 30 * kSpacing);
+  spec.source = SampleSource::lattice;
+  spec.lattice = LatticeKind::hcp;
+  spec.spacing = kSpacing;
+  const Sample s = build_lattice(spec);
+  // √2 / a³ elements per unit volume, less a surface layer.
+  const double bulk = std::sqrt(2.0) * 27000.0;
+  CHECK(static_cast<double>(s.size()) < bulk);
+  CHECK(static_cast<double>(s.size()) > 0.8 * bulk);
+}
+
+TEST_CASE("list sample keeps given beams and checks them", "[sample]") {
+  SampleSpec spec;
+  spec.source = SampleSource::list;
+  spec.list_positions = {Vec3(0, 0, 0), Vec3(2e-6, 0, 0), Vec3(0, 2e-6, 0)};
+  spec.list_radii = {1e-6, 1e-6, 1e-6};
+  spec.list_beams = {{2, 0}, {0, 1}};
+  const Sample s = build_sample(spec);
+  REQUIRE(s.size() == 3u);
+  REQUIRE(s.bonds.size() == 2u);
+  for (const auto& b : s.bonds) CHECK(b[0] < b[1]);
+  CHECK(s.report.cardinal_max == 2);
+  CHECK(s.report.volume_fraction == 0.0);  // no shape given
+
+  spec.list_beams = {{0, 1}, {1, 0}};
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_beams"));
+  spec.list_beams = {{0, 3}};
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_beams"));
+  spec.list_beams = {};
+  spec.list_radii = {1e-6, 1e-6};
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_radii"));
+  spec.list_radii = {1e-6, -1e-6, 1e-6};
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_radii"));
+}
+
+TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {
+  SampleSpec spec = box_spec(8 * kSpacing, 8 * kSpacing, 8 * kSpacing);
+  spec.spacing = kSpacing;
+  Sample s = build_lattice(spec);
+  bond_cutoff(s, 1.05);
+  const std::size_t nb = s.bonds.size();
+  // Lengths of the bonds as a multiset must survive the reordering.
+  auto lengths = [](const Sample& t) {
+    std::vector<double> l;
+    for (const auto& b : t.bonds)
+      l.push_back((t.position[static_cast<std::size_t>(b[0])] -
+                   t.position[static_cast<std::size_t>(b[1])]).norm());
+    std::sort(l.begin(), l.end());
+    return l;
+  };
+  const auto before = lengths(s);
+  sort_spatially(s);
+  CHECK(s.bonds.size() == nb);
+  CHECK(lengths(s) == before);
+  CHECK(std::is_sorted(s.bonds.begin(), s.bonds.end()));
+  for (const auto& b : s.bonds) CHECK(b[0] < b[1]);
+  Sample again = s;
+  sort_spatially(again);
+  CHECK(again.position == s.position);
+  CHECK(again.bonds == s.bonds);
+}
+
+TEST_CASE("bad lattice and shape parameters are user errors naming the key", "[sample]") {
+  SampleSpec spec = box_spec(-1e-5, 2e-5, 2e-5);
+  spec.spacing = kSpacing;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.size") && Contains("positive"));
+  spec = cylinder_spec(0.0, 1e-5);
+  spec.spacing = kSpacing;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.radius"));
+  spec = cylinder_spec(1e-5, -1.0);
+  spec.spacing = kSpacing;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.length"));
+  spec = box_spec(1e-5, 1e-5, 1e-5);
+  spec.spacing = 2e-5;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.spacing") && Contains("no element"));
+  spec.spacing = 0.0;
+  CHECK_THROWS_AS(build_sample(spec), UserError);
+  spec.spacing = kSpacing;
+  spec.bond_cutoff = -1.0;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.bond_cutoff"));
+  spec.source = SampleSource::file;
+  CHECK_THROWS_AS(build_sample(spec), InternalError);
+}
