@@ -26,8 +26,7 @@ CsvWriter::CsvWriter(const std::string& path, std::vector<std::string> columns)
     GRANOSIM_CHECK(!c.empty() && c.find_first_of(",\n\r\"") == std::string::npos,
                    "bad CSV column name '" + c + "'");
   file_ = std::fopen(path_.c_str(), "w");
-  if (!file_)
-    throw UserError(path_ + ": cannot open for writing: " + std::strerror(errno));
+  if (!file_) throw UserError(path_ + ": cannot open for writing: " + std::strerror(errno));
   std::string header;
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     if (i) header += ',';
@@ -122,9 +121,8 @@ std::vector<std::vector<double>> read_csv(const std::string& path,
     if (trim(line).empty()) continue;
     const auto cells = split_commas(line);
     if (cells.size() != columns.size())
-      throw UserError(path + ":" + std::to_string(line_no) + ": " +
-                      std::to_string(cells.size()) + " values, header has " +
-                      std::to_string(columns.size()) + " columns");
+      throw UserError(path + ":" + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
+                      " values, header has " + std::to_string(columns.size()) + " columns");
     std::vector<double> r;
     r.reserve(cells.size());
     for (std::size_t i = 0; i < cells.size(); ++i) {

@@ -48,8 +48,7 @@ struct FieldWriter::Impl {
   void write_xmf() const;
 };
 
-FieldWriter::FieldWriter(const std::string& dir, const std::string& deck_text,
-                         std::uint64_t seed)
+FieldWriter::FieldWriter(const std::string& dir, const std::string& deck_text, std::uint64_t seed)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.dir = dir;
@@ -75,9 +74,9 @@ FieldWriter::FieldWriter(const std::string& dir, const std::string& deck_text,
   h5::Handle gcpl = h5::check(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, m.ctx, "(group list)");
   h5::check(H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
             m.ctx, "(group creation order)");
-  m.snapshots = h5::check(
-      H5Gcreate2(m.file.get(), "snapshots", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
-      m.ctx, "group snapshots");
+  m.snapshots =
+      h5::check(H5Gcreate2(m.file.get(), "snapshots", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+                H5Gclose, m.ctx, "group snapshots");
   h5::check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.ctx, "(flush)");
   m.write_xmf();
 }
@@ -133,8 +132,8 @@ void FieldWriter::write(std::int64_t step, double time, const Elements& el, cons
 
   const std::size_t n = el.size();
   const std::size_t nb = beams.size();
-  GRANOSIM_CHECK(el.velocity.size() == n && el.orientation.size() == n &&
-                     el.radius.size() == n && el.id.size() == n,
+  GRANOSIM_CHECK(el.velocity.size() == n && el.orientation.size() == n && el.radius.size() == n &&
+                     el.id.size() == n,
                  "element arrays of different sizes");
   GRANOSIM_CHECK(beams.second.size() == nb && beams.intact.size() == nb,
                  "beam arrays of different sizes");
@@ -149,9 +148,9 @@ void FieldWriter::write(std::int64_t step, double time, const Elements& el, cons
     GRANOSIM_CHECK(n == m.n_elements, "element count changed between snapshots");
     GRANOSIM_CHECK(2 * nb == m.connectivity.size(), "beam count changed between snapshots");
     for (std::size_t b = 0; b < nb; ++b)
-      GRANOSIM_CHECK(m.connectivity[2 * b] == beams.first[b] &&
-                         m.connectivity[2 * b + 1] == beams.second[b],
-                     "beam connectivity changed between snapshots");
+      GRANOSIM_CHECK(
+          m.connectivity[2 * b] == beams.first[b] && m.connectivity[2 * b + 1] == beams.second[b],
+          "beam connectivity changed between snapshots");
   }
 
   const std::string name = snapshot_name(step);
@@ -190,14 +189,14 @@ void FieldWriter::write(std::int64_t step, double time, const Elements& el, cons
     for (std::size_t i = 0; i < n; ++i) crit[i] = cs[i] >= 0 ? 1 : 0;
     h5::write_dataset(g.get(), "critical", H5T_STD_U8LE, H5T_NATIVE_UINT8, crit.data(), n, 0,
                       m.ctx);
-    h5::write_dataset(g.get(), "critical_step", H5T_STD_I64LE, H5T_NATIVE_INT64, cs.data(), n,
-                      0, m.ctx);
+    h5::write_dataset(g.get(), "critical_step", H5T_STD_I64LE, H5T_NATIVE_INT64, cs.data(), n, 0,
+                      m.ctx);
   }
   h5::check(H5Lcreate_hard(m.file.get(), "/connectivity/beams", g.get(), "beams", H5P_DEFAULT,
                            H5P_DEFAULT),
             m.ctx, "link " + name + "/beams");
-  h5::write_dataset(g.get(), "intact", H5T_STD_U8LE, H5T_NATIVE_UINT8, beams.intact.data(), nb,
-                    0, m.ctx);
+  h5::write_dataset(g.get(), "intact", H5T_STD_U8LE, H5T_NATIVE_UINT8, beams.intact.data(), nb, 0,
+                    m.ctx);
   {
     std::vector<std::int64_t> bs = broken_step;
     if (bs.empty()) bs.assign(nb, -1);
@@ -216,15 +215,15 @@ void data_item(std::ostream& os, const std::string& indent, std::size_t rows, st
                const char* number_type, int precision, const std::string& path) {
   os << indent << "<DataItem Dimensions=\"" << rows;
   if (cols) os << ' ' << cols;
-  os << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision
-     << "\" Format=\"HDF\">" << path << "</DataItem>\n";
+  os << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision << "\" Format=\"HDF\">"
+     << path << "</DataItem>\n";
 }
 
 void attribute(std::ostream& os, const std::string& indent, const char* name, const char* type,
                const char* center, std::size_t rows, std::size_t cols, const char* number_type,
                int precision, const std::string& path) {
-  os << indent << "<Attribute Name=\"" << name << "\" AttributeType=\"" << type
-     << "\" Center=\"" << center << "\">\n";
+  os << indent << "<Attribute Name=\"" << name << "\" AttributeType=\"" << type << "\" Center=\""
+     << center << "\">\n";
   data_item(os, indent + "  ", rows, cols, number_type, precision, path);
   os << indent << "</Attribute>\n";
 }
@@ -252,18 +251,15 @@ void FieldWriter::Impl::write_xmf() const {
          << in << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
          << "\" NodesPerElement=\"1\">\n";
       data_item(os, in + "    ", n, 0, "Int", 4, h5name + ":/connectivity/vertices");
-      os << in << "  </Topology>\n"
-         << in << "  <Geometry GeometryType=\"XYZ\">\n";
+      os << in << "  </Topology>\n" << in << "  <Geometry GeometryType=\"XYZ\">\n";
       data_item(os, in + "    ", n, 3, "Float", 8, base + "position");
       os << in << "  </Geometry>\n";
       const std::string ai = in + "  ";
       attribute(os, ai, "radius", "Scalar", "Node", n, 0, "Float", 8, base + "radius");
       attribute(os, ai, "velocity", "Vector", "Node", n, 3, "Float", 8, base + "velocity");
-      attribute(os, ai, "mean_stress", "Scalar", "Node", n, 0, "Float", 8,
-                base + "mean_stress");
+      attribute(os, ai, "mean_stress", "Scalar", "Node", n, 0, "Float", 8, base + "mean_stress");
       attribute(os, ai, "critical", "Scalar", "Node", n, 0, "UChar", 1, base + "critical");
-      attribute(os, ai, "critical_step", "Scalar", "Node", n, 0, "Int", 8,
-                base + "critical_step");
+      attribute(os, ai, "critical_step", "Scalar", "Node", n, 0, "Int", 8, base + "critical_step");
       attribute(os, ai, "id", "Scalar", "Node", n, 0, "Int", 8, base + "id");
       os << in << "</Grid>\n";
     }
@@ -272,14 +268,12 @@ void FieldWriter::Impl::write_xmf() const {
          << in << "  <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << nb
          << "\" NodesPerElement=\"2\">\n";
       data_item(os, in + "    ", nb, 2, "Int", 4, base + "beams");
-      os << in << "  </Topology>\n"
-         << in << "  <Geometry GeometryType=\"XYZ\">\n";
+      os << in << "  </Topology>\n" << in << "  <Geometry GeometryType=\"XYZ\">\n";
       data_item(os, in + "    ", n, 3, "Float", 8, base + "position");
       os << in << "  </Geometry>\n";
       const std::string ai = in + "  ";
       attribute(os, ai, "intact", "Scalar", "Cell", nb, 0, "UChar", 1, base + "intact");
-      attribute(os, ai, "broken_step", "Scalar", "Cell", nb, 0, "Int", 8,
-                base + "broken_step");
+      attribute(os, ai, "broken_step", "Scalar", "Cell", nb, 0, "Int", 8, base + "broken_step");
       os << in << "</Grid>\n";
     }
     os << "      </Grid>\n";

@@ -44,8 +44,7 @@ class FieldWriter {
   // a field_every step). The file is flushed and fields.xmf rewritten before returning.
   // HDF5 failures: UserError "DIR/fields.h5: cannot write ...".
   void write(std::int64_t step, double time, const Elements& el, const Beams& beams,
-             const std::vector<double>& mean_stress,
-             const std::vector<std::int64_t>& critical_step,
+             const std::vector<double>& mean_stress, const std::vector<std::int64_t>& critical_step,
              const std::vector<std::int64_t>& broken_step);
   void write(const Simulation& sim) {
     write(sim.step, sim.time, sim.el, sim.beams, sim.mean_stress, sim.critical_step,

@@ -68,6 +68,7 @@ class QuietErrors {
 // Error context: the file name, prefixed to every message as "FILE: cannot write X".
 struct Context {
   std::string file;
+  std::string prefix;  // group path prefixed to attribute names in read messages ("shape/")
   [[noreturn]] void fail_write(const std::string& what) const {
     throw UserError(file + ": cannot write " + what);
   }
@@ -76,8 +77,7 @@ struct Context {
   }
 };
 
-inline Handle check(hid_t id, Handle::Closer closer, const Context& ctx,
-                    const std::string& what) {
+inline Handle check(hid_t id, Handle::Closer closer, const Context& ctx, const std::string& what) {
   if (id < 0) ctx.fail_write(what);
   return Handle(id, closer);
 }
@@ -89,18 +89,18 @@ inline void check(herr_t rc, const Context& ctx, const std::string& what) {
 // ---- writing ----
 
 inline Handle create_group(hid_t parent, const std::string& name, const Context& ctx) {
-  return check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-               H5Gclose, ctx, "group " + name);
+  return check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+               ctx, "group " + name);
 }
 
 // Dataset of rank 1 (cols == 0) or 2 (rows × cols) from contiguous memory of mem_type.
-inline void write_dataset(hid_t parent, const std::string& name, hid_t file_type,
-                          hid_t mem_type, const void* data, std::size_t rows, std::size_t cols,
+inline void write_dataset(hid_t parent, const std::string& name, hid_t file_type, hid_t mem_type,
+                          const void* data, std::size_t rows, std::size_t cols,
                           const Context& ctx) {
   hsize_t dims[2] = {static_cast<hsize_t>(rows), static_cast<hsize_t>(cols)};
   const int rank = cols == 0 ? 1 : 2;
-  Handle space = check(H5Screate_simple(rank, dims, nullptr), H5Sclose, ctx,
-                       "dataspace of " + name);
+  Handle space =
+      check(H5Screate_simple(rank, dims, nullptr), H5Sclose, ctx, "dataspace of " + name);
   Handle ds = check(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
                                H5P_DEFAULT, H5P_DEFAULT),
                     H5Dclose, ctx, "dataset " + name);
@@ -118,12 +118,12 @@ inline void write_doubles(hid_t parent, const std::string& name, const double* d
 inline void write_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type,
                        const void* data, std::size_t count, const Context& ctx) {
   hsize_t dims[1] = {static_cast<hsize_t>(count)};
-  Handle space = count == 0 ? check(H5Screate(H5S_SCALAR), H5Sclose, ctx, "attribute " + name)
-                            : check(H5Screate_simple(1, dims, nullptr), H5Sclose, ctx,
-                                    "attribute " + name);
-  Handle attr = check(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT),
-                      H5Aclose, ctx, "attribute " + name);
+  Handle space =
+      count == 0 ? check(H5Screate(H5S_SCALAR), H5Sclose, ctx, "attribute " + name)
+                 : check(H5Screate_simple(1, dims, nullptr), H5Sclose, ctx, "attribute " + name);
+  Handle attr =
+      check(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+            H5Aclose, ctx, "attribute " + name);
   check(H5Awrite(attr.get(), mem_type, data), ctx, "attribute " + name);
   if (!attr.close()) ctx.fail_write("attribute " + name);
 }
@@ -134,8 +134,7 @@ inline void attr_double(hid_t obj, const std::string& name, double v, const Cont
 inline void attr_int64(hid_t obj, const std::string& name, std::int64_t v, const Context& ctx) {
   write_attr(obj, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &v, 0, ctx);
 }
-inline void attr_uint64(hid_t obj, const std::string& name, std::uint64_t v,
-                        const Context& ctx) {
+inline void attr_uint64(hid_t obj, const std::string& name, std::uint64_t v, const Context& ctx) {
   write_attr(obj, name, H5T_STD_U64LE, H5T_NATIVE_UINT64, &v, 0, ctx);
 }
 inline void attr_doubles(hid_t obj, const std::string& name, const double* v, std::size_t n,
@@ -171,9 +170,8 @@ inline bool exists(hid_t parent, const std::string& name) {
 // Reads a rank-1 (cols == 0) or rank-2 dataset, checking its shape: rows must equal
 // expect_rows unless expect_rows < 0. Returns the row count.
 template <class T>
-std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type,
-                         std::vector<T>& out, std::size_t cols, long long expect_rows,
-                         const Context& ctx) {
+std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type, std::vector<T>& out,
+                         std::size_t cols, long long expect_rows, const Context& ctx) {
   if (!exists(parent, name)) ctx.fail_read("missing dataset '" + name + "'");
   Handle ds(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose);
   if (!ds.valid()) ctx.fail_read("cannot open dataset '" + name + "'");
@@ -200,8 +198,7 @@ std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type,
     ctx.fail_read("dataset '" + name + "' has the wrong element type");
   const std::size_t rows = static_cast<std::size_t>(dims[0]);
   out.resize(rows * (cols == 0 ? 1 : cols));
-  if (!out.empty() &&
-      H5Dread(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+  if (!out.empty() && H5Dread(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     ctx.fail_read("cannot read dataset '" + name + "'");
   return rows;
 }
@@ -210,33 +207,34 @@ std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type,
 template <class T>
 void read_attr(hid_t obj, const std::string& name, hid_t mem_type, T* out, std::size_t count,
                const Context& ctx) {
-  if (H5Aexists(obj, name.c_str()) <= 0) ctx.fail_read("missing attribute '" + name + "'");
+  if (H5Aexists(obj, name.c_str()) <= 0)
+    ctx.fail_read("missing attribute '" + ctx.prefix + name + "'");
   Handle attr(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!attr.valid()) ctx.fail_read("cannot open attribute '" + name + "'");
   Handle space(H5Aget_space(attr.get()), H5Sclose);
   const hssize_t n = space.valid() ? H5Sget_simple_extent_npoints(space.get()) : -1;
   const hssize_t want = count == 0 ? 1 : static_cast<hssize_t>(count);
   if (n != want)
-    ctx.fail_read("attribute '" + name + "' has " + std::to_string(n) + " values, expected " +
-                  std::to_string(want));
+    ctx.fail_read("attribute '" + ctx.prefix + name + "' has " + std::to_string(n) +
+                  " values, expected " + std::to_string(want));
   Handle ftype(H5Aget_type(attr.get()), H5Tclose);
   if (!ftype.valid() || H5Tget_class(ftype.get()) != H5Tget_class(mem_type))
-    ctx.fail_read("attribute '" + name + "' has the wrong type");
-  if (H5Aread(attr.get(), mem_type, out) < 0)
-    ctx.fail_read("cannot read attribute '" + name + "'");
+    ctx.fail_read("attribute '" + ctx.prefix + name + "' has the wrong type");
+  if (H5Aread(attr.get(), mem_type, out) < 0) ctx.fail_read("cannot read attribute '" + name + "'");
 }
 
 // Reads a string attribute, fixed or variable length.
 inline std::string read_attr_string(hid_t obj, const std::string& name, const Context& ctx) {
-  if (H5Aexists(obj, name.c_str()) <= 0) ctx.fail_read("missing attribute '" + name + "'");
+  if (H5Aexists(obj, name.c_str()) <= 0)
+    ctx.fail_read("missing attribute '" + ctx.prefix + name + "'");
   Handle attr(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!attr.valid()) ctx.fail_read("cannot open attribute '" + name + "'");
   Handle ftype(H5Aget_type(attr.get()), H5Tclose);
   if (!ftype.valid() || H5Tget_class(ftype.get()) != H5T_STRING)
-    ctx.fail_read("attribute '" + name + "' is not a string");
+    ctx.fail_read("attribute '" + ctx.prefix + name + "' is not a string");
   Handle space(H5Aget_space(attr.get()), H5Sclose);
   if (!space.valid() || H5Sget_simple_extent_npoints(space.get()) != 1)
-    ctx.fail_read("attribute '" + name + "' is not a single string");
+    ctx.fail_read("attribute '" + ctx.prefix + name + "' is not a single string");
   const htri_t vlen = H5Tis_variable_str(ftype.get());
   if (vlen < 0) ctx.fail_read("cannot read attribute '" + name + "'");
   if (vlen > 0) {

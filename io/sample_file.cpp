@@ -1,0 +1,298 @@
+#include "io/sample_file.hpp"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "core/state/error.hpp"
+#include "io/hdf5_util.hpp"
+
+#ifndef GRANOSIM_VERSION
+#define GRANOSIM_VERSION "unknown"
+#endif
+
+namespace granosim {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kFormat = "granosim-sample";
+constexpr std::int64_t kFormatVersion = 1;
+
+std::vector<double> pack(const std::vector<Vec3>& v) {
+  std::vector<double> out(3 * v.size());
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 3; ++k) out[3 * i + static_cast<std::size_t>(k)] = v[i][k];
+  return out;
+}
+
+template <class F>
+std::vector<double> pack_refs(const std::vector<BeamRef>& refs, F field) {
+  std::vector<double> out(3 * refs.size());
+  for (std::size_t i = 0; i < refs.size(); ++i) {
+    const Vec3& v = field(refs[i]);
+    for (int k = 0; k < 3; ++k) out[3 * i + static_cast<std::size_t>(k)] = v[k];
+  }
+  return out;
+}
+
+Vec3 vec_at(const std::vector<double>& a, std::size_t i) {
+  return Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+}
+
+void write_file(hid_t file, const Sample& s, const std::vector<BeamRef>& refs,
+                const std::vector<Quat>& orientation, const std::string& deck_section,
+                std::uint64_t seed, const h5::Context& ctx) {
+  const std::size_t n = s.size();
+  const std::size_t nb = s.bonds.size();
+  h5::attr_string(file, "format", kFormat, ctx);
+  h5::attr_int64(file, "format_version", kFormatVersion, ctx);
+  h5::attr_string(file, "version", GRANOSIM_VERSION, ctx);
+  h5::attr_uint64(file, "seed", seed, ctx);
+  h5::attr_string(file, "deck_section", deck_section, ctx);
+
+  h5::write_doubles(file, "position", pack(s.position).data(), n, 3, ctx);
+  h5::write_doubles(file, "radius", s.radius.data(), n, 0, ctx);
+  {
+    std::vector<double> q(4 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Quat o = orientation.empty() ? Quat::Identity() : orientation[i];
+      q[4 * i] = o.w();
+      q[4 * i + 1] = o.x();
+      q[4 * i + 2] = o.y();
+      q[4 * i + 3] = o.z();
+    }
+    h5::write_doubles(file, "orientation", q.data(), n, 4, ctx);
+  }
+  {
+    std::vector<std::int32_t> b(2 * nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      b[2 * k] = s.bonds[k][0];
+      b[2 * k + 1] = s.bonds[k][1];
+    }
+    h5::write_dataset(file, "bonds", H5T_STD_I32LE, H5T_NATIVE_INT32, b.data(), nb, 2, ctx);
+  }
+  {
+    h5::Handle g = h5::create_group(file, "beam_ref", ctx);
+    std::vector<double> length0(nb), radius(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      length0[k] = refs[k].length0;
+      radius[k] = refs[k].radius;
+    }
+    h5::write_doubles(g.get(), "length0", length0.data(), nb, 0, ctx);
+    h5::write_doubles(g.get(), "radius", radius.data(), nb, 0, ctx);
+    h5::write_doubles(
+        g.get(), "dir1",
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.dir1; }).data(), nb, 3, ctx);
+    h5::write_doubles(
+        g.get(), "dir2",
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.dir2; }).data(), nb, 3, ctx);
+    h5::write_doubles(
+        g.get(), "perp1",
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.perp1; }).data(), nb, 3,
+        ctx);
+    h5::write_doubles(
+        g.get(), "perp2",
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.perp2; }).data(), nb, 3,
+        ctx);
+  }
+  {
+    h5::Handle g = h5::create_group(file, "shape", ctx);
+    h5::attr_string(g.get(), "kind", s.shape.kind == ShapeKind::box ? "box" : "cylinder", ctx);
+    h5::attr_doubles(g.get(), "size", s.shape.size.data(), 3, ctx);
+    h5::attr_double(g.get(), "radius", s.shape.radius, ctx);
+    h5::attr_double(g.get(), "length", s.shape.length, ctx);
+  }
+  {
+    const SampleReport& r = s.report;
+    h5::Handle g = h5::create_group(file, "report", ctx);
+    const hid_t id = g.get();
+    h5::attr_int64(id, "elements", r.elements, ctx);
+    h5::attr_int64(id, "beams", r.beams, ctx);
+    h5::attr_double(id, "volume_fraction", r.volume_fraction, ctx);
+    h5::attr_double(id, "cardinal_mean", r.cardinal_mean, ctx);
+    h5::attr_int64(id, "cardinal_min", r.cardinal_min, ctx);
+    h5::attr_int64(id, "cardinal_max", r.cardinal_max, ctx);
+    h5::attr_double(id, "fabric_deviator", r.fabric_deviator, ctx);
+    h5::attr_double(id, "radius_mean", r.radius_mean, ctx);
+    h5::attr_double(id, "radius_min", r.radius_min, ctx);
+    h5::attr_double(id, "radius_max", r.radius_max, ctx);
+    h5::attr_double(id, "radius_std", r.radius_std, ctx);
+    h5::attr_double(id, "mean_overlap", r.mean_overlap, ctx);
+    h5::attr_double(id, "max_overlap", r.max_overlap, ctx);
+    h5::attr_int64(id, "dropped_edges", r.dropped_edges, ctx);
+    h5::attr_double(id, "surface_fraction", r.surface_fraction, ctx);
+    h5::write_dataset(id, "cardinal_histogram", H5T_STD_I64LE, H5T_NATIVE_INT64,
+                      r.cardinal_histogram.data(), r.cardinal_histogram.size(), 0, ctx);
+    double fabric[9];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) fabric[3 * i + j] = r.fabric(i, j);
+    h5::write_doubles(id, "fabric", fabric, 3, 3, ctx);
+  }
+}
+
+}  // namespace
+
+void save_sample(const std::string& path, const Sample& s, const std::vector<BeamRef>& refs,
+                 const std::vector<Quat>& orientation, const std::string& deck_section,
+                 std::uint64_t seed) {
+  GRANOSIM_CHECK(s.radius.size() == s.size(), "sample radius count");
+  GRANOSIM_CHECK(refs.size() == s.bonds.size(), "one BeamRef per bond");
+  GRANOSIM_CHECK(orientation.empty() || orientation.size() == s.size(),
+                 "one orientation per element");
+  const std::string tmp = path + ".tmp";
+  h5::Context ctx{path, ""};
+  h5::QuietErrors quiet;
+  try {
+    h5::Handle fapl = h5::file_access(ctx);
+    h5::Handle file = h5::check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+                                H5Fclose, ctx, "(cannot create " + tmp + ")");
+    write_file(file.get(), s, refs, orientation, deck_section, seed, ctx);
+    if (!file.close()) ctx.fail_write("(close)");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ec2;
+    fs::remove(tmp, ec2);
+    throw UserError(path + ": cannot write (rename from " + tmp + "): " + ec.message());
+  }
+}
+
+Sample load_sample(const std::string& path) {
+  SampleFileInfo info;
+  return load_sample(path, info);
+}
+
+Sample load_sample(const std::string& path, SampleFileInfo& info) {
+  const h5::Context ctx{path, ""};
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw UserError(path + ": sample file not found");
+  if (fs::is_directory(path, ec)) throw UserError(path + ": is a directory, not a sample file");
+  h5::QuietErrors quiet;
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw UserError(path + ": not an HDF5 file");
+  h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid()) throw UserError(path + ": cannot open HDF5 file");
+  const hid_t f = file.get();
+
+  if (H5Aexists(f, "format") <= 0 || h5::read_attr_string(f, "format", ctx) != kFormat)
+    ctx.fail_read("not a granosim sample file (attribute format is not '" + std::string(kFormat) +
+                  "')");
+  std::int64_t format_version = 0;
+  h5::read_attr(f, "format_version", H5T_NATIVE_INT64, &format_version, 0, ctx);
+  if (format_version != kFormatVersion)
+    ctx.fail_read("sample format version " + std::to_string(format_version) +
+                  ", this granosim reads version " + std::to_string(kFormatVersion));
+  info.version = h5::read_attr_string(f, "version", ctx);
+  info.deck_section = h5::read_attr_string(f, "deck_section", ctx);
+  h5::read_attr(f, "seed", H5T_NATIVE_UINT64, &info.seed, 0, ctx);
+
+  Sample s;
+  std::vector<double> buf;
+  const std::size_t n = h5::read_dataset(f, "position", H5T_NATIVE_DOUBLE, buf, 3, -1, ctx);
+  const auto nn = static_cast<long long>(n);
+  s.position.resize(n);
+  for (std::size_t i = 0; i < n; ++i) s.position[i] = vec_at(buf, i);
+  h5::read_dataset(f, "radius", H5T_NATIVE_DOUBLE, s.radius, 0, nn, ctx);
+  h5::read_dataset(f, "orientation", H5T_NATIVE_DOUBLE, buf, 4, nn, ctx);
+  s.orientation.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    s.orientation[i] = Quat(buf[4 * i], buf[4 * i + 1], buf[4 * i + 2], buf[4 * i + 3]);
+
+  std::vector<std::int32_t> bonds;
+  const std::size_t nb = h5::read_dataset(f, "bonds", H5T_NATIVE_INT32, bonds, 2, -1, ctx);
+  const auto nnb = static_cast<long long>(nb);
+  s.bonds.resize(nb);
+  for (std::size_t k = 0; k < nb; ++k) {
+    for (int e = 0; e < 2; ++e) {
+      const std::int32_t idx = bonds[2 * k + static_cast<std::size_t>(e)];
+      if (idx < 0 || static_cast<std::size_t>(idx) >= n)
+        ctx.fail_read("bond " + std::to_string(k) + " refers to element " + std::to_string(idx) +
+                      ", the sample has " + std::to_string(n));
+    }
+    s.bonds[k] = {bonds[2 * k], bonds[2 * k + 1]};
+  }
+
+  if (!h5::exists(f, "beam_ref")) ctx.fail_read("missing group 'beam_ref'");
+  {
+    h5::Handle g(H5Gopen2(f, "beam_ref", H5P_DEFAULT), H5Gclose);
+    if (!g.valid()) ctx.fail_read("cannot open group 'beam_ref'");
+    std::vector<double> length0, radius, d1, d2, p1, p2;
+    h5::read_dataset(f, "beam_ref/length0", H5T_NATIVE_DOUBLE, length0, 0, nnb, ctx);
+    h5::read_dataset(f, "beam_ref/radius", H5T_NATIVE_DOUBLE, radius, 0, nnb, ctx);
+    h5::read_dataset(f, "beam_ref/dir1", H5T_NATIVE_DOUBLE, d1, 3, nnb, ctx);
+    h5::read_dataset(f, "beam_ref/dir2", H5T_NATIVE_DOUBLE, d2, 3, nnb, ctx);
+    h5::read_dataset(f, "beam_ref/perp1", H5T_NATIVE_DOUBLE, p1, 3, nnb, ctx);
+    h5::read_dataset(f, "beam_ref/perp2", H5T_NATIVE_DOUBLE, p2, 3, nnb, ctx);
+    s.beam_refs.resize(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      BeamRef& r = s.beam_refs[k];
+      r.length0 = length0[k];
+      r.radius = radius[k];
+      r.dir1 = vec_at(d1, k);
+      r.dir2 = vec_at(d2, k);
+      r.perp1 = vec_at(p1, k);
+      r.perp2 = vec_at(p2, k);
+    }
+  }
+
+  if (!h5::exists(f, "shape")) ctx.fail_read("missing group 'shape'");
+  {
+    h5::Handle g(H5Gopen2(f, "shape", H5P_DEFAULT), H5Gclose);
+    if (!g.valid()) ctx.fail_read("cannot open group 'shape'");
+    const h5::Context sctx{path, "shape/"};
+    const std::string kind = h5::read_attr_string(g.get(), "kind", sctx);
+    if (kind == "box")
+      s.shape.kind = ShapeKind::box;
+    else if (kind == "cylinder")
+      s.shape.kind = ShapeKind::cylinder;
+    else
+      sctx.fail_read("shape kind '" + kind + "', expected box or cylinder");
+    h5::read_attr(g.get(), "size", H5T_NATIVE_DOUBLE, s.shape.size.data(), 3, sctx);
+    h5::read_attr(g.get(), "radius", H5T_NATIVE_DOUBLE, &s.shape.radius, 0, sctx);
+    h5::read_attr(g.get(), "length", H5T_NATIVE_DOUBLE, &s.shape.length, 0, sctx);
+  }
+
+  if (!h5::exists(f, "report")) ctx.fail_read("missing group 'report'");
+  {
+    h5::Handle g(H5Gopen2(f, "report", H5P_DEFAULT), H5Gclose);
+    if (!g.valid()) ctx.fail_read("cannot open group 'report'");
+    const hid_t id = g.get();
+    const h5::Context rctx{path, "report/"};
+    SampleReport& r = s.report;
+    auto i64 = [&](const char* name, std::int64_t& v) {
+      h5::read_attr(id, name, H5T_NATIVE_INT64, &v, 0, rctx);
+    };
+    auto f64 = [&](const char* name, double& v) {
+      h5::read_attr(id, name, H5T_NATIVE_DOUBLE, &v, 0, rctx);
+    };
+    i64("elements", r.elements);
+    i64("beams", r.beams);
+    f64("volume_fraction", r.volume_fraction);
+    f64("cardinal_mean", r.cardinal_mean);
+    i64("cardinal_min", r.cardinal_min);
+    i64("cardinal_max", r.cardinal_max);
+    f64("fabric_deviator", r.fabric_deviator);
+    f64("radius_mean", r.radius_mean);
+    f64("radius_min", r.radius_min);
+    f64("radius_max", r.radius_max);
+    f64("radius_std", r.radius_std);
+    f64("mean_overlap", r.mean_overlap);
+    f64("max_overlap", r.max_overlap);
+    i64("dropped_edges", r.dropped_edges);
+    f64("surface_fraction", r.surface_fraction);
+    h5::read_dataset(f, "report/cardinal_histogram", H5T_NATIVE_INT64, r.cardinal_histogram, 0, -1,
+                     ctx);
+    std::vector<double> fabric;
+    h5::read_dataset(f, "report/fabric", H5T_NATIVE_DOUBLE, fabric, 3, 3, ctx);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r.fabric(i, j) = fabric[static_cast<std::size_t>(3 * i + j)];
+  }
+  return s;
+}
+
+}  // namespace granosim

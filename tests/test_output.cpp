@@ -1,0 +1,570 @@
+// Output files (DESIGN.md 5, 3.1): CSV curves, HDF5 fields + XDMF, sample files, summary.
+#include <catch2/catch.hpp>
+
+#if __has_include(<hdf5.h>)
+#include <hdf5.h>
+#else
+#include <hdf5/serial/hdf5.h>  // Debian: io's HDF5 include directory is private to io
+#endif
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/state/error.hpp"
+#include "core/state/state.hpp"
+#include "io/csv.hpp"
+#include "io/fields.hpp"
+#include "io/sample_file.hpp"
+#include "io/summary.hpp"
+
+namespace fs = std::filesystem;
+using namespace granosim;
+
+namespace {
+
+// A fresh directory per test case, removed at the end.
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& tag) {
+    path = fs::temp_directory_path() /
+           ("granosim_test_output_" + tag + "_" + std::to_string(::getpid()));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool have_h5py() { return std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") == 0; }
+
+std::string h5check() { return std::string(GRANOSIM_SOURCE_DIR) + "/scripts/lib/h5check.py"; }
+
+// ---- minimal HDF5 C API readers for the checks ----
+struct H5 {
+  hid_t id;
+  herr_t (*closer)(hid_t);
+  ~H5() {
+    if (id >= 0) closer(id);
+  }
+};
+
+std::vector<hsize_t> dims_of(hid_t file, const std::string& path) {
+  H5 ds{H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose};
+  REQUIRE(ds.id >= 0);
+  H5 sp{H5Dget_space(ds.id), H5Sclose};
+  const int rank = H5Sget_simple_extent_ndims(sp.id);
+  std::vector<hsize_t> d(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(sp.id, d.data(), nullptr);
+  return d;
+}
+
+template <class T>
+std::vector<T> read_all(hid_t file, const std::string& path, hid_t mem_type) {
+  const auto d = dims_of(file, path);
+  std::size_t n = 1;
+  for (auto x : d) n *= static_cast<std::size_t>(x);
+  std::vector<T> v(n);
+  H5 ds{H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose};
+  if (n) REQUIRE(H5Dread(ds.id, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
+  return v;
+}
+
+template <class T>
+T read_attr(hid_t file, const std::string& obj, const std::string& name, hid_t mem_type) {
+  H5 a{H5Aopen_by_name(file, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
+  REQUIRE(a.id >= 0);
+  T v{};
+  REQUIRE(H5Aread(a.id, mem_type, &v) >= 0);
+  return v;
+}
+
+std::string read_attr_string(hid_t file, const std::string& obj, const std::string& name) {
+  H5 a{H5Aopen_by_name(file, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
+  REQUIRE(a.id >= 0);
+  H5 t{H5Tcopy(H5T_C_S1), H5Tclose};
+  H5Tset_size(t.id, H5T_VARIABLE);
+  H5Tset_cset(t.id, H5T_CSET_UTF8);
+  char* p = nullptr;
+  REQUIRE(H5Aread(a.id, t.id, &p) >= 0);
+  std::string s = p;
+  H5free_memory(p);
+  return s;
+}
+
+// A small hand-made state: 4 elements, 3 beams.
+void small_state(Elements& el, Beams& beams) {
+  el.resize(4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double x = static_cast<double>(i);
+    el.position[i] = Vec3(x * 1e-3, 0.5e-3 * x, -x * 1e-4);
+    el.velocity[i] = Vec3(0.1 * x, -0.2, 0.3 + x);
+    el.orientation[i] = Quat(Eigen::AngleAxisd(0.3 * x, Vec3(1, 2, 3).normalized()));
+    el.radius[i] = 0.5e-3 + 1e-5 * x;
+    el.id[i] = 100 + static_cast<std::int64_t>(i);
+  }
+  beams.resize(3);
+  for (std::size_t b = 0; b < 3; ++b) {
+    beams.first[b] = static_cast<Index>(b);
+    beams.second[b] = static_cast<Index>(b + 1);
+    beams.intact[b] = 1;
+  }
+}
+
+}  // namespace
+
+TEST_CASE("CSV writer: header and rows round trip, flushed per row", "[output]") {
+  TempDir dir("csv");
+  const std::string path = dir.file("curve.csv");
+  std::vector<std::vector<double>> rows = {
+      {0.0, 1.0, -2.5}, {1e-9, 0.1, 1.0 / 3.0}, {2e-9, 6.02214076e23, -1e-300}};
+  {
+    CsvWriter w(path, {"time_s", "force_N", "depth_m"});
+    w.row(rows[0]);
+    w.row(rows[1]);
+    // Read back while the writer is alive: rows must already be on disk.
+    std::vector<std::string> cols;
+    auto got = read_csv(path, cols);
+    REQUIRE(cols == std::vector<std::string>{"time_s", "force_N", "depth_m"});
+    REQUIRE(got.size() == 2);
+    CHECK(got[1] == rows[1]);
+    w.row(rows[2]);
+    got = read_csv(path, cols);
+    REQUIRE(got.size() == 3);
+    for (std::size_t i = 0; i < rows.size(); ++i) CHECK(got[i] == rows[i]);  // bit-exact
+    CHECK(w.rows_written() == 3);
+    CHECK_THROWS_AS(w.row({1.0, 2.0}), InternalError);
+    CHECK_THROWS_AS(w.row({1.0, std::numeric_limits<double>::quiet_NaN(), 0.0}), InternalError);
+    CHECK_THROWS_AS(w.row({1.0, std::numeric_limits<double>::infinity(), 0.0}), InternalError);
+  }
+  std::vector<std::string> cols;
+  CHECK(read_csv(path, cols).size() == 3);  // the rejected rows wrote nothing
+  CHECK(slurp(path).rfind("time_s,force_N,depth_m\n", 0) == 0);
+
+  write_csv_table(dir.file("hist.csv"), {"k", "count"}, {{0, 1}, {1, 5}, {2, 7}});
+  auto hist = read_csv(dir.file("hist.csv"), cols);
+  CHECK(cols == std::vector<std::string>{"k", "count"});
+  CHECK(hist == std::vector<std::vector<double>>{{0, 1}, {1, 5}, {2, 7}});
+
+  CHECK_THROWS_AS(read_csv(dir.file("missing.csv"), cols), UserError);
+  CHECK_THROWS_AS(CsvWriter(dir.file("no/such/dir/c.csv"), {"a"}), UserError);
+  {
+    std::ofstream bad(dir.file("bad.csv"));
+    bad << "a_m,b_s\n1,2\n3,x\n";
+  }
+  try {
+    read_csv(dir.file("bad.csv"), cols);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("bad.csv:3"));
+  }
+}
+
+TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "[output]") {
+  TempDir dir("fields");
+  Elements el;
+  Beams beams;
+  small_state(el, beams);
+  const std::string deck = "title: test\nsample: {source: lattice}\n";
+  {
+    FieldWriter w(dir.path.string(), deck, 42);
+    w.write(0, 0.0, el, beams, {}, {}, {});
+    // Second snapshot: moved, one element critical, one beam broken.
+    for (auto& p : el.position) p += Vec3(1e-6, 0, 0);
+    beams.intact[1] = 0;
+    std::vector<double> ms = {1e6, -2e6, 3.5e6, 0.0};
+    std::vector<std::int64_t> cs = {-1, 120, -1, -1};
+    std::vector<std::int64_t> bs = {-1, 123, -1};
+    w.write(123, 1.23e-6, el, beams, ms, cs, bs);
+    w.write(123, 1.23e-6, el, beams, ms, cs, bs);  // same step again: ignored
+    CHECK(w.snapshots() == 2);
+
+    // Readable while the writer is still open (flushed after each snapshot).
+    H5 f{H5Fopen(w.h5_path().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+    REQUIRE(f.id >= 0);
+    CHECK(dims_of(f.id, "/snapshots/000123/position") == std::vector<hsize_t>{4, 3});
+
+    // Beam connectivity must not change.
+    Beams other = beams;
+    std::swap(other.first[0], other.second[0]);
+    CHECK_THROWS_AS(w.write(200, 2e-6, el, other, ms, cs, bs), InternalError);
+    w.close();
+  }
+
+  const std::string h5 = dir.file("fields.h5");
+  H5 f{H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  REQUIRE(f.id >= 0);
+  CHECK(read_attr_string(f.id, "/meta", "deck") == deck);
+  CHECK(read_attr_string(f.id, "/meta", "version") == GRANOSIM_VERSION);
+  CHECK(read_attr<std::uint64_t>(f.id, "/meta", "seed", H5T_NATIVE_UINT64) == 42);
+
+  CHECK(read_attr<std::int64_t>(f.id, "/snapshots/000000", "step", H5T_NATIVE_INT64) == 0);
+  CHECK(read_attr<std::int64_t>(f.id, "/snapshots/000123", "step", H5T_NATIVE_INT64) == 123);
+  CHECK(read_attr<double>(f.id, "/snapshots/000123", "time", H5T_NATIVE_DOUBLE) == 1.23e-6);
+
+  const std::string s = "/snapshots/000123/";
+  CHECK(dims_of(f.id, s + "position") == std::vector<hsize_t>{4, 3});
+  CHECK(dims_of(f.id, s + "radius") == std::vector<hsize_t>{4});
+  CHECK(dims_of(f.id, s + "velocity") == std::vector<hsize_t>{4, 3});
+  CHECK(dims_of(f.id, s + "orientation") == std::vector<hsize_t>{4, 4});
+  CHECK(dims_of(f.id, s + "beams") == std::vector<hsize_t>{3, 2});
+  CHECK(dims_of(f.id, s + "intact") == std::vector<hsize_t>{3});
+
+  auto pos = read_all<double>(f.id, s + "position", H5T_NATIVE_DOUBLE);
+  auto pos0 = read_all<double>(f.id, "/snapshots/000000/position", H5T_NATIVE_DOUBLE);
+  for (std::size_t i = 0; i < 4; ++i)
+    for (int k = 0; k < 3; ++k) {
+      CHECK(pos[3 * i + static_cast<std::size_t>(k)] == el.position[i][k]);
+      CHECK(pos0[3 * i + static_cast<std::size_t>(k)] == el.position[i][k] - (k == 0 ? 1e-6 : 0));
+    }
+  auto vel = read_all<double>(f.id, s + "velocity", H5T_NATIVE_DOUBLE);
+  CHECK(vel[3 * 2 + 2] == el.velocity[2].z());
+  auto q = read_all<double>(f.id, s + "orientation", H5T_NATIVE_DOUBLE);
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(q[4 * i] == el.orientation[i].w());
+    CHECK(q[4 * i + 1] == el.orientation[i].x());
+    CHECK(q[4 * i + 3] == el.orientation[i].z());
+  }
+  CHECK(read_all<double>(f.id, s + "radius", H5T_NATIVE_DOUBLE) == el.radius);
+  CHECK(read_all<std::int64_t>(f.id, s + "id", H5T_NATIVE_INT64) == el.id);
+  CHECK(read_all<double>(f.id, s + "mean_stress", H5T_NATIVE_DOUBLE) ==
+        std::vector<double>{1e6, -2e6, 3.5e6, 0.0});
+  CHECK(read_all<double>(f.id, "/snapshots/000000/mean_stress", H5T_NATIVE_DOUBLE) ==
+        std::vector<double>(4, 0.0));
+  CHECK(read_all<std::uint8_t>(f.id, s + "critical", H5T_NATIVE_UINT8) ==
+        std::vector<std::uint8_t>{0, 1, 0, 0});
+  CHECK(read_all<std::int64_t>(f.id, s + "critical_step", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{-1, 120, -1, -1});
+  CHECK(read_all<std::int64_t>(f.id, "/snapshots/000000/critical_step", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>(4, -1));
+  CHECK(read_all<std::int32_t>(f.id, s + "beams", H5T_NATIVE_INT32) ==
+        std::vector<std::int32_t>{0, 1, 1, 2, 2, 3});
+  CHECK(read_all<std::uint8_t>(f.id, s + "intact", H5T_NATIVE_UINT8) ==
+        std::vector<std::uint8_t>{1, 0, 1});
+  CHECK(read_all<std::uint8_t>(f.id, "/snapshots/000000/intact", H5T_NATIVE_UINT8) ==
+        std::vector<std::uint8_t>{1, 1, 1});
+  CHECK(read_all<std::int64_t>(f.id, s + "broken_step", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{-1, 123, -1});
+
+  // XDMF: both times, the dataset paths, both topologies.
+  const std::string xmf = slurp(dir.file("fields.xmf"));
+  CHECK_THAT(xmf, Catch::Contains("CollectionType=\"Temporal\""));
+  CHECK_THAT(xmf, Catch::Contains("<Time Value=\"0\"/>"));
+  CHECK_THAT(xmf, Catch::Contains("<Time Value=\"" + format_double(1.23e-6) + "\"/>"));
+  CHECK_THAT(xmf, Catch::Contains("fields.h5:/snapshots/000000/position"));
+  CHECK_THAT(xmf, Catch::Contains("fields.h5:/snapshots/000123/position"));
+  CHECK_THAT(xmf, Catch::Contains("fields.h5:/snapshots/000123/beams"));
+  CHECK_THAT(xmf, Catch::Contains("fields.h5:/snapshots/000123/intact"));
+  CHECK_THAT(xmf, Catch::Contains("TopologyType=\"Polyvertex\""));
+  CHECK_THAT(xmf, Catch::Contains("TopologyType=\"Polyline\""));
+  CHECK_THAT(xmf, Catch::Contains("NodesPerElement=\"2\""));
+  CHECK_THAT(xmf, Catch::EndsWith("</Xdmf>\n"));
+  CHECK(!fs::exists(dir.file("fields.xmf.tmp")));
+
+  if (have_h5py()) {
+    const std::string cmd = "/usr/bin/python3 " + h5check() + " fields " + h5 + " 4 3 2";
+    CHECK(std::system(cmd.c_str()) == 0);
+  } else {
+    WARN("h5py not available in /usr/bin/python3: h5py check skipped");
+  }
+}
+
+TEST_CASE("HDF5 fields: large deck text, unwritable directory", "[output]") {
+  TempDir dir("fields_big");
+  const std::string deck(200000, 'x');  // above the 64 KiB compact attribute limit
+  {
+    FieldWriter w(dir.path.string(), deck, 7);
+    w.close();
+  }
+  H5 f{H5Fopen(dir.file("fields.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  REQUIRE(f.id >= 0);
+  CHECK(read_attr_string(f.id, "/meta", "deck") == deck);
+
+  fs::create_directories(dir.path / "ro");
+  fs::permissions(dir.path / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+  if (::geteuid() != 0) {
+    try {
+      FieldWriter w((dir.path / "ro").string(), "", 1);
+      FAIL("no error");
+    } catch (const UserError& e) {
+      CHECK_THAT(e.what(), Catch::Contains("fields.h5: cannot write"));
+    }
+  }
+  fs::permissions(dir.path / "ro", fs::perms::owner_all);
+}
+
+namespace {
+
+Sample small_sample() {
+  Sample s;
+  s.shape.kind = ShapeKind::cylinder;
+  s.shape.size = Vec3(1e-3, 2e-3, 3e-3);
+  s.shape.radius = 0.7e-3;
+  s.shape.length = 4.1e-3;
+  for (int i = 0; i < 5; ++i) {
+    const double x = i;
+    s.position.push_back(Vec3(0.1 * x + 1.0 / 3.0, std::sqrt(2.0) * x, -x / 7.0) * 1e-3);
+    s.radius.push_back((0.25 + 0.01 * x) * 1e-3);
+  }
+  s.bonds = {{0, 1}, {0, 2}, {1, 3}, {3, 4}};
+  SampleReport& r = s.report;
+  r.elements = 5;
+  r.beams = 4;
+  r.volume_fraction = 0.6312345678901234;
+  r.cardinal_mean = 1.6;
+  r.cardinal_min = 1;
+  r.cardinal_max = 2;
+  r.cardinal_histogram = {0, 2, 3};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.fabric(i, j) = 0.1 * i + 0.01 * j + 1.0 / 7.0;
+  r.fabric_deviator = 0.0123;
+  r.radius_mean = 0.27e-3;
+  r.radius_min = 0.25e-3;
+  r.radius_max = 0.29e-3;
+  r.radius_std = 1.4e-5;
+  r.mean_overlap = 1e-9;
+  r.max_overlap = 3e-9;
+  r.dropped_edges = 11;
+  r.surface_fraction = 0.8;
+  return s;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+}
+
+void expect_user_error(const std::string& path, const std::string& fragment) {
+  try {
+    load_sample(path);
+    FAIL("no error for " + path);
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(), Catch::Contains(path));
+    CHECK_THAT(e.what(), Catch::Contains(fragment));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
+  TempDir dir("sample");
+  const Sample s = small_sample();
+  std::vector<Quat> orientation;
+  std::vector<BeamRef> refs;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    orientation.push_back(
+        Quat(Eigen::AngleAxisd(0.1 + 0.2 * static_cast<double>(i), Vec3(3, -1, 2).normalized())));
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
+    const double t = static_cast<double>(k);
+    refs.push_back(BeamRef{1e-3 / 3.0 + t, 0.1e-3 * (1 + t), Vec3(1, t, 2).normalized(),
+                           Vec3(-1, 0.5, t).normalized(), Vec3(0, 1, 1.0 / 3).normalized(),
+                           Vec3(t, 0, 1).normalized()});
+  }
+  const std::string path = dir.file("sample.h5");
+  const std::string deck = "sample:\n  source: random\n  elements: 5\n";
+  save_sample(path, s, refs, orientation, deck, 0xDEADBEEFCAFEull);
+  CHECK(fs::exists(path));
+  CHECK(!fs::exists(path + ".tmp"));
+
+  SampleFileInfo info;
+  const Sample l = load_sample(path, info);
+  CHECK(info.deck_section == deck);
+  CHECK(info.seed == 0xDEADBEEFCAFEull);
+  CHECK(info.version == GRANOSIM_VERSION);
+  REQUIRE(l.size() == s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    CHECK(l.position[i] == s.position[i]);  // exact: == on doubles
+    CHECK(l.radius[i] == s.radius[i]);
+    CHECK(l.orientation[i].coeffs() == orientation[i].coeffs());
+  }
+  CHECK(l.bonds == s.bonds);
+  REQUIRE(l.beam_refs.size() == refs.size());
+  for (std::size_t k = 0; k < refs.size(); ++k) {
+    CHECK(l.beam_refs[k].length0 == refs[k].length0);
+    CHECK(l.beam_refs[k].radius == refs[k].radius);
+    CHECK(l.beam_refs[k].dir1 == refs[k].dir1);
+    CHECK(l.beam_refs[k].dir2 == refs[k].dir2);
+    CHECK(l.beam_refs[k].perp1 == refs[k].perp1);
+    CHECK(l.beam_refs[k].perp2 == refs[k].perp2);
+  }
+  CHECK(l.shape.kind == s.shape.kind);
+  CHECK(l.shape.size == s.shape.size);
+  CHECK(l.shape.radius == s.shape.radius);
+  CHECK(l.shape.length == s.shape.length);
+  const SampleReport &a = l.report, &b = s.report;
+  CHECK(a.elements == b.elements);
+  CHECK(a.beams == b.beams);
+  CHECK(a.volume_fraction == b.volume_fraction);
+  CHECK(a.cardinal_mean == b.cardinal_mean);
+  CHECK(a.cardinal_min == b.cardinal_min);
+  CHECK(a.cardinal_max == b.cardinal_max);
+  CHECK(a.cardinal_histogram == b.cardinal_histogram);
+  CHECK(a.fabric == b.fabric);
+  CHECK(a.fabric_deviator == b.fabric_deviator);
+  CHECK(a.radius_mean == b.radius_mean);
+  CHECK(a.radius_min == b.radius_min);
+  CHECK(a.radius_max == b.radius_max);
+  CHECK(a.radius_std == b.radius_std);
+  CHECK(a.mean_overlap == b.mean_overlap);
+  CHECK(a.max_overlap == b.max_overlap);
+  CHECK(a.dropped_edges == b.dropped_edges);
+  CHECK(a.surface_fraction == b.surface_fraction);
+
+  // Empty orientation list: identities are stored.
+  save_sample(dir.file("id.h5"), s, refs, {}, deck, 1);
+  const Sample li = load_sample(dir.file("id.h5"));
+  for (const auto& q : li.orientation) CHECK(q.coeffs() == Quat::Identity().coeffs());
+
+  // A save over an existing file replaces it completely.
+  Sample s2 = s;
+  s2.position.pop_back();
+  s2.radius.pop_back();
+  s2.bonds.pop_back();
+  refs.pop_back();
+  save_sample(path, s2, refs, {}, deck, 2);
+  CHECK(load_sample(path).size() == 4);
+
+  CHECK_THROWS_AS(save_sample(dir.file("x.h5"), s, {}, {}, deck, 1), InternalError);
+
+  if (have_h5py()) {
+    const std::string cmd = "/usr/bin/python3 " + h5check() + " sample " + path + " 4 3";
+    CHECK(std::system(cmd.c_str()) == 0);
+  }
+}
+
+TEST_CASE("Sample file: missing or corrupt files are user errors naming the path", "[output]") {
+  TempDir dir("sample_bad");
+  expect_user_error(dir.file("missing.h5"), "not found");
+  write_text(dir.file("text.h5"), "this is not HDF5\n");
+  expect_user_error(dir.file("text.h5"), "not an HDF5 file");
+  write_text(dir.file("empty.h5"), "");
+  expect_user_error(dir.file("empty.h5"), "not an HDF5 file");
+
+  // A fields file is HDF5 but not a sample.
+  {
+    FieldWriter w(dir.path.string(), "", 1);
+    w.close();
+  }
+  expect_user_error(dir.file("fields.h5"), "not a granosim sample file");
+
+  const Sample s = small_sample();
+  std::vector<BeamRef> refs(
+      s.bonds.size(), BeamRef{1, 1, Vec3::UnitX(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitY()});
+  const std::string good = dir.file("good.h5");
+  save_sample(good, s, refs, {}, "", 1);
+
+  auto edit = [&](const std::string& name, auto&& change) {
+    const std::string p = dir.file(name);
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    H5 f{H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+    REQUIRE(f.id >= 0);
+    change(f.id);
+    return p;
+  };
+  // Missing dataset.
+  expect_user_error(edit("nopos.h5", [](hid_t f) { H5Ldelete(f, "radius", H5P_DEFAULT); }),
+                    "missing dataset 'radius'");
+  expect_user_error(edit("noref.h5", [](hid_t f) { H5Ldelete(f, "beam_ref/perp2", H5P_DEFAULT); }),
+                    "missing dataset 'beam_ref/perp2'");
+  // Wrong shape: radius with 3 values for 5 elements.
+  expect_user_error(edit("shape.h5",
+                         [](hid_t f) {
+                           H5Ldelete(f, "radius", H5P_DEFAULT);
+                           hsize_t d[1] = {3};
+                           H5 sp{H5Screate_simple(1, d, nullptr), H5Sclose};
+                           H5 ds{H5Dcreate2(f, "radius", H5T_IEEE_F64LE, sp.id, H5P_DEFAULT,
+                                            H5P_DEFAULT, H5P_DEFAULT),
+                                 H5Dclose};
+                         }),
+                    "dataset 'radius' has shape 3, expected 5");
+  // Bond index out of range.
+  expect_user_error(edit("bond.h5",
+                         [](hid_t f) {
+                           H5 ds{H5Dopen2(f, "bonds", H5P_DEFAULT), H5Dclose};
+                           std::int32_t b[8] = {0, 1, 0, 2, 1, 3, 3, 99};
+                           H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
+                         }),
+                    "refers to element 99");
+  // Missing attribute.
+  expect_user_error(
+      edit("noattr.h5", [](hid_t f) { H5Adelete_by_name(f, "report", "beams", H5P_DEFAULT); }),
+      "missing attribute 'report/beams'");
+  // Truncated file.
+  {
+    const std::string p = dir.file("trunc.h5");
+    fs::copy_file(good, p);
+    fs::resize_file(p, fs::file_size(p) / 2);
+    try {
+      load_sample(p);
+      FAIL("no error");
+    } catch (const UserError& e) {
+      CHECK_THAT(e.what(), Catch::Contains(p));
+    }
+  }
+}
+
+TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]") {
+  TempDir dir("summary");
+  Summary s;
+  s.set("title", "indentation \"quick\": test");
+  s.set("results.E_M_Pa", 72.5e9);
+  s.set("results.nu_M", 1.0 / 3.0);
+  s.set("results.critical.load_N", 0.123456789012345678);
+  s.set("results.critical.step", std::int64_t{12345});
+  s.set("results.flags.cracked", true);
+  s.set("performance.wall_s", 12.0);
+  s.set("performance.steps", 100000);          // int → int64
+  s.set("performance.beams", std::size_t{7});  // size_t → int64
+  s.set("results.curve", std::vector<double>{0.1, 1e-300, -2.5});
+  s.set("results.nothing", std::numeric_limits<double>::quiet_NaN());
+  s.set("results.E_M_Pa", 73e9);  // replaced in place
+  CHECK(s.has("results.critical.load_N"));
+  CHECK(!s.has("results.critical.depth_m"));
+  CHECK_THROWS_AS(s.set("title.sub", 1.0), InternalError);
+  CHECK_THROWS_AS(s.set("results", 1.0), InternalError);
+  CHECK_THROWS_AS(s.set("a..b", 1.0), InternalError);
+
+  const std::string path = dir.file("summary.yaml");
+  s.write(path);
+  CHECK(!fs::exists(path + ".tmp"));
+  const YAML::Node y = YAML::LoadFile(path);
+  CHECK(y["title"].as<std::string>() == "indentation \"quick\": test");
+  CHECK(y["results"]["E_M_Pa"].as<double>() == 73e9);
+  CHECK(y["results"]["nu_M"].as<double>() == 1.0 / 3.0);
+  CHECK(y["results"]["critical"]["load_N"].as<double>() == 0.123456789012345678);
+  CHECK(y["results"]["critical"]["step"].as<std::int64_t>() == 12345);
+  CHECK(y["results"]["flags"]["cracked"].as<bool>());
+  CHECK(y["performance"]["wall_s"].as<double>() == 12.0);
+  CHECK(y["performance"]["steps"].as<std::int64_t>() == 100000);
+  CHECK(y["performance"]["beams"].as<std::int64_t>() == 7);
+  CHECK(y["results"]["curve"].as<std::vector<double>>() == std::vector<double>{0.1, 1e-300, -2.5});
+  CHECK(std::isnan(y["results"]["nothing"].as<double>()));
+
+  // Insertion order of the top-level and nested keys.
+  std::vector<std::string> top, results;
+  for (const auto& kv : y) top.push_back(kv.first.as<std::string>());
+  for (const auto& kv : y["results"]) results.push_back(kv.first.as<std::string>());
+  CHECK(top == std::vector<std::string>{"title", "results", "performance"});
+  CHECK(results ==
+        std::vector<std::string>{"E_M_Pa", "nu_M", "critical", "flags", "curve", "nothing"});
+
+  CHECK_THROWS_AS(s.write(dir.file("no/such/dir/summary.yaml")), UserError);
+}
