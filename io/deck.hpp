@@ -1,0 +1,33 @@
+// Deck loading: YAML file (+ includes, + --set overrides) -> validated RunConfig.
+// Every key is declared in io/schema.cpp; all errors of a deck are collected in one pass.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/state/config.hpp"
+#include "core/state/error.hpp"
+
+namespace granosim {
+
+// All problems of one deck, one per line: "FILE:LINE:COL: KEY.PATH: expected X, found Y"
+// ("--set KEY=VALUE: ..." for command-line overrides, "FILE: cannot open deck").
+class DeckError : public UserError {
+ public:
+  explicit DeckError(std::vector<std::string> msgs);
+  std::vector<std::string> messages;
+};
+
+struct DeckResult {
+  RunConfig config;
+  std::string resolved_text;  // YAML of every declared key, SI numbers; also config.deck_text
+  std::string source_path;
+};
+
+// Loads the deck at `path`, merges its includes, applies `overrides` ("key.path=value",
+// e.g. "boundary[1].velocity=[0, -1, 0]", "beam.young_modulus=10 GPa"; an empty value
+// restores the default), validates every key and maps it to RunConfig. Writes nothing.
+// Throws DeckError listing every error found.
+DeckResult load_deck(const std::string& path, const std::vector<std::string>& overrides = {});
+
+}  // namespace granosim

@@ -1,0 +1,11 @@
+sample:
+  size: [4 um, 4 um, 4 um]
+  spacing: 1 um
+beam:
+  young_modulus: 100 GPa
+  radius_ratio: 0.5
+failure:
+  criterion: rankine
+integrator:
+  damping: local
+  alpha: 0

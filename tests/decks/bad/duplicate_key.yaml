@@ -1,0 +1,7 @@
+sample:
+  size: [4 um, 4 um, 4 um]
+  spacing: 1 um
+  spacing: 2 um
+beam:
+  young_modulus: 100 GPa
+  radius_ratio: 0.5

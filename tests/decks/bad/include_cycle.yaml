@@ -1,0 +1,7 @@
+include: [include_cycle_b.yaml]
+sample:
+  size: [4 um, 4 um, 4 um]
+  spacing: 1 um
+beam:
+  young_modulus: 100 GPa
+  radius_ratio: 0.5

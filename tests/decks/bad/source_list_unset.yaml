@@ -1,0 +1,5 @@
+sample:
+  source: list
+beam:
+  young_modulus: 100 GPa
+  radius_ratio: 0.5

@@ -1,0 +1,5 @@
+sample:
+  size: [4 um, 4 um, 4 um
+  spacing: 1 um
+beam:
+  young_modulus: 100 GPa
