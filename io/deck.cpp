@@ -223,7 +223,8 @@ struct Loader {
   // `from`: the include entry naming this file (null for the deck itself).
   std::optional<Tree> load(const std::string& display, const Src* from, const std::string& path) {
     std::ifstream in(display);
-    if (!in) {
+    std::error_code ec;
+    if (!in || fs::is_directory(display, ec)) {
       if (from == nullptr) {
         errors.add_raw(display + ": cannot open deck");
       } else {
@@ -746,10 +747,7 @@ void walk(const Tree& map, const std::string& pat_prefix, const std::string& res
   }
 }
 
-const Value& default_value(const KeyInfo& k) {
-  static std::map<std::string, Value> cache;
-  auto it = cache.find(k.path);
-  if (it != cache.end()) return it->second;
+Value parse_default(const KeyInfo& k) {
   Errors e;
   Value v;
   v.src = kDefaultSrc;
@@ -763,7 +761,20 @@ const Value& default_value(const KeyInfo& k) {
   set_src(t, kDefaultSrc);
   if (!parse_value(k, t, k.path, e, v) || !e.empty())
     throw InternalError("deck key table: bad default for " + k.path + ": " + join(e.list, "; "));
-  return cache.emplace(k.path, std::move(v)).first->second;
+  return v;
+}
+
+// The parsed defaults of all keys, built once (thread-safe static initialisation).
+const Value& default_value(const KeyInfo& k) {
+  static const std::map<std::string, Value> defaults = [] {
+    std::map<std::string, Value> m;
+    for (const KeyInfo& key : deck_keys())
+      if (key.default_kind == DefaultKind::value && key.kind != KeyKind::map_list &&
+          key.path != "include")
+        m.emplace(key.path, parse_default(key));
+    return m;
+  }();
+  return defaults.at(k.path);
 }
 
 void fill_one(const KeyInfo& k, const std::string& resolved, Store& st, Errors& e) {
@@ -949,7 +960,8 @@ void map_sample(Reader& r, SampleSpec& s) {
                    "expected a radius > 0, found " + number_text(row[3]));
     }
   }
-  const Value* beams = r.failed("sample.list.elements") ? nullptr : r.get("sample.list.beams");
+  const bool check_beams = s.source == SampleSource::list && !r.failed("sample.list.elements");
+  const Value* beams = check_beams ? r.get("sample.list.beams") : nullptr;
   if (const Value* v = beams) {
     const auto n = static_cast<double>(s.list_positions.size());
     for (std::size_t i = 0; i < v->rows.size(); ++i) {
