@@ -1,1 +1,82 @@
-int main() { return 0; }
+// granosim: the thin command-line front end (DESIGN.md 1). Parses, dispatches, maps errors
+// to exit codes: 0 success, 1 internal error, 2 bad input, 3 numerical failure.
+#include <CLI/CLI.hpp>
+
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "core/state/error.hpp"
+#include "io/deck.hpp"
+#include "io/runner.hpp"
+#include "io/schema.hpp"
+
+namespace {
+
+struct Args {
+  std::string deck;
+  std::vector<std::string> overrides;
+  granosim::RunOptions opt;
+};
+
+void add_common(CLI::App* cmd, Args& a, bool with_out) {
+  cmd->add_option("deck", a.deck, "YAML deck")->required();
+  cmd->add_option("--set", a.overrides, "Override a deck key: key.path=value (repeatable)");
+  if (with_out) {
+    cmd->add_option("--out", a.opt.out_dir, "Output directory (default out/<deck name>)");
+    cmd->add_option("--threads", a.opt.threads, "OpenMP threads (default: all cores)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_flag("--quiet", a.opt.quiet, "No progress line");
+  }
+}
+
+int dispatch(int argc, char** argv) {
+  CLI::App app{"granosim: DEM simulation of brittle fracture in silica glass (cohesive beams)"};
+  app.set_version_flag("--version", std::string("granosim ") + GRANOSIM_VERSION);
+  app.require_subcommand(1);
+  Args a;
+  auto* run = app.add_subcommand("run", "Run a deck");
+  add_common(run, a, true);
+  auto* check = app.add_subcommand("check", "Validate a deck and print it resolved (SI)");
+  add_common(check, a, false);
+  auto* sample = app.add_subcommand("sample", "Build the deck's sample and save it to HDF5");
+  add_common(sample, a, true);
+  app.add_subcommand("schema", "List every deck key: type, unit, default, range, meaning");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  if (app.got_subcommand("schema")) {
+    std::cout << granosim::schema_text();
+    return 0;
+  }
+  const granosim::DeckResult deck = granosim::load_deck(a.deck, a.overrides);
+  if (check->parsed()) {
+    std::cout << deck.resolved_text;
+    return 0;
+  }
+  if (sample->parsed()) return granosim::sample_config(deck.config, a.deck, a.opt);
+  return granosim::run_config(deck.config, a.deck, a.opt);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return dispatch(argc, argv);
+  } catch (const granosim::UserError& e) {
+    std::cerr << "granosim: error: " << e.what() << "\n";
+    return 2;
+  } catch (const granosim::NumericalError& e) {
+    std::cerr << "granosim: numerical failure: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "granosim: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,12 @@
+// Scene assembly: the stages a deck asks for, plugged into the one time loop.
+#pragma once
+
+#include "core/integrate/simulation.hpp"
+
+namespace granosim {
+
+// Add the stages the configuration asks for, in loop order: boundary groups first (they
+// prescribe kinematics), then contact (indenter), then failure criteria.
+void setup_scene(Simulation& sim);
+
+}  // namespace granosim

@@ -1,0 +1,227 @@
+#include "io/runner.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "core/integrate/simulation.hpp"
+#include "core/measure/observers.hpp"
+#include "core/scene/assemble.hpp"
+#include "core/scene/scene.hpp"
+#include "core/state/error.hpp"
+#include "io/csv.hpp"
+#include "io/fields.hpp"
+#include "io/sample_file.hpp"
+#include "io/summary.hpp"
+
+namespace granosim {
+
+namespace fs = std::filesystem;
+
+std::string default_out_dir(const std::string& deck_path) {
+  return (fs::path("out") / fs::path(deck_path).stem()).string();
+}
+
+Sample obtain_sample(const SampleSpec& spec) {
+  if (spec.source == SampleSource::file) return load_sample(spec.file);
+  return build_sample(spec);
+}
+
+namespace {
+
+int set_threads(int requested) {
+  const int n = requested > 0 ? requested : omp_get_num_procs();
+  omp_set_num_threads(n);
+  return n;
+}
+
+std::string out_dir_for(const RunOptions& opt, const std::string& deck_path) {
+  return opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
+}
+
+void make_dir(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
+}
+
+void report_to_summary(Summary& s, const std::string& prefix, const SampleReport& r) {
+  s.set(prefix + ".elements", r.elements);
+  s.set(prefix + ".beams", r.beams);
+  s.set(prefix + ".volume_fraction", r.volume_fraction);
+  s.set(prefix + ".cardinal_mean", r.cardinal_mean);
+  s.set(prefix + ".cardinal_min", r.cardinal_min);
+  s.set(prefix + ".cardinal_max", r.cardinal_max);
+  s.set(prefix + ".fabric_deviator", r.fabric_deviator);
+  s.set(prefix + ".radius_mean_m", r.radius_mean);
+  s.set(prefix + ".radius_std_m", r.radius_std);
+  s.set(prefix + ".radius_min_m", r.radius_min);
+  s.set(prefix + ".radius_max_m", r.radius_max);
+  s.set(prefix + ".mean_overlap_m", r.mean_overlap);
+  s.set(prefix + ".max_overlap_m", r.max_overlap);
+  s.set(prefix + ".dropped_edges", r.dropped_edges);
+  s.set(prefix + ".surface_fraction", r.surface_fraction);
+}
+
+void print_report(std::ostream& os, const SampleReport& r) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "sample: %lld elements, %lld beams, volume fraction %.4f, cardinal %.2f "
+                "[%lld..%lld], fabric deviator %.4f, mean radius %.4g m (std %.3g), "
+                "mean overlap %.3g m, dropped edges %lld, surface fraction %.3f\n",
+                static_cast<long long>(r.elements), static_cast<long long>(r.beams),
+                r.volume_fraction, r.cardinal_mean, static_cast<long long>(r.cardinal_min),
+                static_cast<long long>(r.cardinal_max), r.fabric_deviator, r.radius_mean,
+                r.radius_std, r.mean_overlap, static_cast<long long>(r.dropped_edges),
+                r.surface_fraction);
+  os << buf;
+}
+
+// One progress line (percent, steps/s, ETA) on stderr; rewritten in place on a terminal,
+// one line every 10 s otherwise (batch logs).
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+  void update(const Simulation& sim, double frac, double sps) {
+    if (quiet_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (!tty_ && now - last_ < std::chrono::seconds(10)) return;
+    last_ = now;
+    const double remaining = frac > 0 ? (1.0 - frac) * static_cast<double>(sim.step) / frac : 0;
+    std::fprintf(stderr, "%s[%3.0f%%] step %lld, t = %.4g s, %.0f steps/s, ETA %.0f s%s",
+                 tty_ ? "\r" : "", 100.0 * frac, static_cast<long long>(sim.step), sim.time,
+                 sps, sps > 0 ? remaining / sps : 0.0, tty_ ? "   " : "\n");
+    shown_ = true;
+  }
+  void done() {
+    if (shown_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool quiet_, tty_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+}  // namespace
+
+int run_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
+  const int threads = set_threads(opt.threads);
+  // Everything that can reject the input happens before the output directory exists.
+  Sample sample = obtain_sample(config.sample);
+  State st = assemble(sample, config.material, config.beam);
+  Simulation sim(std::move(st.elements), std::move(st.beams), config);
+  sim.threads = threads;
+  setup_scene(sim);
+  const std::vector<Column> columns = make_columns(config.output.curves, sim);
+
+  const std::string dir = out_dir_for(opt, deck_path);
+  make_dir(dir);
+  std::vector<std::string> names;
+  for (const auto& c : columns) names.push_back(c.name);
+  CsvWriter curves((fs::path(dir) / "curves.csv").string(), names);
+  std::unique_ptr<FieldWriter> fields;
+  if (config.output.fields) fields = std::make_unique<FieldWriter>(dir, sim);
+
+  std::cout << "granosim " << GRANOSIM_VERSION << ": " << deck_path
+            << (config.title.empty() ? "" : " (" + config.title + ")") << "\n";
+  print_report(std::cout, sample.report);
+  std::printf("time step %.4g s (%s; stability estimate sqrt(m/k) = %.4g s, ratio %.3f), "
+              "%lld steps max, %d threads, output in %s\n",
+              sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
+              sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads,
+              dir.c_str());
+  std::fflush(stdout);
+
+  std::vector<double> row(columns.size());
+  sim.on_output = [&](const Simulation& s) {
+    for (std::size_t k = 0; k < columns.size(); ++k) row[k] = columns[k].value(s);
+    curves.row(row);
+  };
+  if (fields) sim.on_snapshot = [&](const Simulation& s) { fields->write(s); };
+  Progress progress(opt.quiet);
+  sim.on_progress = [&](const Simulation& s, double f, double sps) { progress.update(s, f, sps); };
+
+  Summary summary;
+  summary.set("deck", deck_path);
+  summary.set("title", config.title);
+  report_to_summary(summary, "sample", sample.report);
+  summary.set("run.time_step_s", sim.dt);
+  summary.set("run.stability_estimate_s", sim.dt_stable);
+  summary.set("run.threads", static_cast<std::int64_t>(threads));
+  RunResult res;
+  try {
+    res = sim.run();
+  } catch (const NumericalError& e) {
+    progress.done();
+    curves.close();
+    if (fields) fields->close();
+    summary.set("run.status", "numerical_failure");
+    summary.set("run.message", std::string(e.what()));
+    summary.set("run.steps", sim.step);
+    summary.write((fs::path(dir) / "summary.yaml").string());
+    std::cerr << "granosim: " << e.what() << "\n(last state written to " << dir
+              << "/fields.h5)\n";
+    return 3;
+  }
+  progress.done();
+  curves.close();
+  if (fields) fields->close();
+
+  const double sps = res.wall_seconds > 0 ? static_cast<double>(res.steps) / res.wall_seconds : 0;
+  const double bps = sps * static_cast<double>(sim.beams.size());
+  summary.set("run.status", "ok");
+  summary.set("run.stop_reason", res.stop_reason);
+  summary.set("run.steps", res.steps);
+  summary.set("run.simulated_time_s", res.time);
+  summary.set("run.wall_time_s", res.wall_seconds);
+  summary.set("run.steps_per_second", sps);
+  summary.set("run.bond_steps_per_second", bps);
+  summary.set("run.broken_beams", broken_beam_count(sim));
+  summary.set("run.critical_elements", critical_element_count(sim));
+  summary.set("run.kinetic_energy_J", sim.kinetic_energy());
+  summary.set("run.elastic_energy_J", elastic_energy(sim));
+  summary.write((fs::path(dir) / "summary.yaml").string());
+  std::printf("done: %lld steps (%s) in %.2f s wall, %.0f steps/s, %.3g bond-steps/s\n",
+              static_cast<long long>(res.steps), res.stop_reason.c_str(), res.wall_seconds, sps,
+              bps);
+  return 0;
+}
+
+int sample_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
+  set_threads(opt.threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  Sample sample = obtain_sample(config.sample);
+  const double build_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  State st = assemble(sample, config.material, config.beam);
+  const std::string dir = out_dir_for(opt, deck_path);
+  make_dir(dir);
+  const std::string path = (fs::path(dir) / "sample.h5").string();
+  save_sample(path, sample, st.beams.ref, st.elements.orientation, config.deck_text,
+              config.sample.seed);
+  // Criteria as CSV: cardinal histogram and beam directions (for scripts/plot_fabric).
+  std::vector<std::vector<double>> hist;
+  for (std::size_t k = 0; k < sample.report.cardinal_histogram.size(); ++k)
+    hist.push_back({static_cast<double>(k), static_cast<double>(sample.report.cardinal_histogram[k])});
+  write_csv_table((fs::path(dir) / "cardinal_histogram.csv").string(), {"beams", "elements"}, hist);
+  std::vector<std::vector<double>> dirs;
+  for (const Vec3& n : beam_directions(sample)) dirs.push_back({n.x(), n.y(), n.z()});
+  write_csv_table((fs::path(dir) / "beam_directions.csv").string(), {"nx", "ny", "nz"}, dirs);
+  Summary summary;
+  summary.set("deck", deck_path);
+  report_to_summary(summary, "sample", sample.report);
+  summary.set("sample.build_time_s", build_s);
+  summary.write((fs::path(dir) / "summary.yaml").string());
+  print_report(std::cout, sample.report);
+  std::printf("built in %.2f s; saved %s\n", build_s, path.c_str());
+  return 0;
+}
+
+}  // namespace granosim

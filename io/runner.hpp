@@ -1,0 +1,32 @@
+// The work behind the CLI verbs: build the sample, run the scene, write the outputs.
+// app/main.cpp only parses the command line and maps exceptions to exit codes.
+#pragma once
+
+#include <string>
+
+#include "core/sample/sample.hpp"
+#include "core/state/config.hpp"
+
+namespace granosim {
+
+struct RunOptions {
+  std::string out_dir;  // empty: out/<deck file stem>
+  int threads = 0;      // 0: all cores
+  bool quiet = false;   // no progress line
+};
+
+// The sample a deck describes: loaded from sample.file or generated (then sorted and
+// reported). Throws UserError for impossible geometry.
+Sample obtain_sample(const SampleSpec& spec);
+
+// `granosim run`: returns the exit code (0, or 3 on a detected instability; the message is
+// printed). Bad input throws UserError before any file is created.
+int run_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt);
+
+// `granosim sample`: build the sample and save it (HDF5 + criteria CSV) into the out dir.
+int sample_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt);
+
+// Default output directory for a deck: out/<stem>.
+std::string default_out_dir(const std::string& deck_path);
+
+}  // namespace granosim

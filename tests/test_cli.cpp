@@ -1,0 +1,188 @@
+// End-to-end tests of the granosim binary: decks check, bad input exit codes, outputs,
+// determinism across thread counts, the stability guard, deck regression.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "io/csv.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = GRANOSIM_SOURCE_DIR;
+const std::string kBinary = GRANOSIM_BINARY;
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+// Run the binary with arguments; capture stdout + stderr.
+Result run_cli(const std::string& args) {
+  const std::string cmd = kBinary + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("granosim_test_" + name);
+  fs::remove_all(d);
+  return d.string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST_CASE("cli: --version and schema", "[cli]") {
+  auto v = run_cli("--version");
+  CHECK(v.code == 0);
+  CHECK_THAT(v.output, Catch::Contains("granosim"));
+  auto s = run_cli("schema");
+  CHECK(s.code == 0);
+  CHECK_THAT(s.output, Catch::Contains("beam.young_modulus"));
+  CHECK_THAT(s.output, Catch::Contains("boundary[].velocity"));
+}
+
+TEST_CASE("cli: every shipped deck passes granosim check", "[cli][decks]") {
+  int n = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(kSource + "/decks")) {
+    if (entry.path().extension() != ".yaml") continue;
+    if (entry.path().parent_path().filename() == "materials") continue;  // fragments
+    INFO(entry.path().string());
+    auto r = run_cli("check " + entry.path().string());
+    INFO(r.output);
+    CHECK(r.code == 0);
+    ++n;
+  }
+  CHECK(n >= 1);
+}
+
+TEST_CASE("cli: bad decks exit with code 2 and write nothing", "[cli][decks]") {
+  int n = 0;
+  for (const auto& entry : fs::directory_iterator(kSource + "/tests/decks/bad")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const std::string out = scratch("bad_" + entry.path().stem().string());
+    INFO(entry.path().string());
+    auto r = run_cli("run " + entry.path().string() + " --quiet --out " + out);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("error"));
+    CHECK_FALSE(fs::exists(out));
+    ++n;
+  }
+  CHECK(n >= 10);
+}
+
+TEST_CASE("cli: bad command line and missing deck exit with code 2", "[cli]") {
+  CHECK(run_cli("run").code == 2);
+  CHECK(run_cli("frobnicate").code == 2);
+  auto r = run_cli("run /nonexistent/deck.yaml");
+  CHECK(r.code == 2);
+  CHECK_THAT(r.output, Catch::Contains("/nonexistent/deck.yaml"));
+  auto s = run_cli("run " + kSource + "/decks/bar_pull.yaml --set beam.young_modulus=\"3 furlong\"");
+  CHECK(s.code == 2);
+  CHECK_THAT(s.output, Catch::Contains("furlong"));
+}
+
+TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cli][output]") {
+  const std::string out = scratch("outputs");
+  auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=600 "
+                    "--set output.field_every=300 --out " + out);
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  for (const char* f : {"curves.csv", "fields.h5", "fields.xmf", "summary.yaml"})
+    CHECK(fs::exists(fs::path(out) / f));
+  std::vector<std::string> cols;
+  auto rows = granosim::read_csv(out + "/curves.csv", cols);
+  CHECK(rows.size() == 7);  // steps 0, 100, ..., 600
+  CHECK(cols[1] == "time_s");
+  // Read the fields back with h5py (Debian python3-h5py): 3 snapshots, shapes and ids.
+  const std::string py =
+      "/usr/bin/python3 -c \"import h5py,sys,numpy as np\n"
+      "f=h5py.File('" + out + "/fields.h5','r')\n"
+      "s=sorted(f['snapshots'].keys())\n"
+      "assert len(s)==3, s\n"
+      "g=f['snapshots'][s[-1]]\n"
+      "n=g['position'].shape[0]\n"
+      "assert g['position'].shape==(n,3) and g['radius'].shape==(n,)\n"
+      "assert g['orientation'].shape==(n,4) and g['beams'].shape[1]==2\n"
+      "assert np.all(np.isfinite(g['position'][:]))\n"
+      "assert int(g.attrs['step'])==600\n"
+      "assert 'bar_pull' in str(f['meta'].attrs['deck']) or len(str(f['meta'].attrs['deck']))>0\n"
+      "\"";
+  CHECK(std::system(py.c_str()) == 0);
+}
+
+TEST_CASE("cli: identical curves for 1 and 2 threads", "[cli][determinism]") {
+  std::string csv[2];
+  for (int t = 1; t <= 2; ++t) {
+    const std::string out = scratch("threads" + std::to_string(t));
+    auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=1500 "
+                      "--set output.fields=false --threads " + std::to_string(t) + " --out " + out);
+    REQUIRE(r.code == 0);
+    csv[t - 1] = slurp(out + "/curves.csv");
+  }
+  CHECK(csv[0].size() > 100);
+  CHECK(csv[0] == csv[1]);
+}
+
+TEST_CASE("cli: a time step above the stability limit exits with code 3", "[cli][guard]") {
+  const std::string out = scratch("unstable");
+  auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set integrator.time_step=\"2 ns\" "
+                    "--set stop.max_steps=5000 --out " + out);
+  INFO(r.output);
+  CHECK(r.code == 3);
+  CHECK_THAT(r.output, Catch::Contains("time step"));
+  CHECK(fs::exists(fs::path(out) / "fields.h5"));  // last snapshot written
+  const std::string curves = slurp(out + "/curves.csv");
+  CHECK(curves.find("nan") == std::string::npos);
+  CHECK(curves.find("inf") == std::string::npos);
+}
+
+TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
+  // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
+  // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit
+  // (round-off noise in a column that is physically zero, e.g. a transverse displacement).
+  // The run is deterministic; the tolerance absorbs compiler/libm/FMA differences only.
+  const std::string out = scratch("regression_bar");
+  auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=2000 "
+                    "--set output.fields=false --out " + out);
+  REQUIRE(r.code == 0);
+  std::vector<std::string> ref_cols, cols;
+  auto ref = granosim::read_csv(kSource + "/tests/reference/bar_pull.csv", ref_cols);
+  auto got = granosim::read_csv(out + "/curves.csv", cols);
+  REQUIRE(cols == ref_cols);
+  REQUIRE(got.size() == ref.size());
+  auto unit = [](const std::string& c) { return c.substr(c.rfind('_') + 1); };
+  std::vector<double> scale(cols.size(), 0.0);
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    for (const auto& row : ref) scale[c] = std::max(scale[c], std::abs(row[c]));
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    double unit_scale = 0.0;
+    for (std::size_t d = 0; d < cols.size(); ++d)
+      if (unit(cols[d]) == unit(cols[c])) unit_scale = std::max(unit_scale, scale[d]);
+    const double tol = 1e-6 * scale[c] + 1e-9 * unit_scale;
+    for (std::size_t k = 0; k < ref.size(); ++k) {
+      INFO(cols[c] << " row " << k << ": " << got[k][c] << " vs " << ref[k][c]);
+      CHECK(std::abs(got[k][c] - ref[k][c]) <= tol);
+    }
+  }
+}
