@@ -171,6 +171,8 @@ Tree convert(const YAML::Node& n, const std::string& file, const Src& parent,
         t.keys.push_back(key);
         t.key_srcs.push_back(ks);
         t.values.push_back(convert(it->second, file, ks, kp, e));
+        // yaml-cpp marks an empty value at the next token: point at its key instead.
+        if (t.values.back().type == Tree::Type::null) t.values.back().src = ks;
       }
       break;
   }

@@ -299,6 +299,21 @@ TEST_CASE("--set overrides win over the deck and its includes", "[deck]") {
   CHECK(msgs.size() == 5);
 }
 
+TEST_CASE("later includes win over earlier ones; --set can add sections", "[deck]") {
+  const fs::path dir = scratch_dir();
+  fs::create_directories(dir / "frag");
+  write_file(dir / "frag", "a.yaml", "beam: {young_modulus: 1 GPa, radius_ratio: 0.1}\n");
+  write_file(dir / "frag", "b.yaml", "beam: {young_modulus: 2 GPa}\n");
+  const fs::path deck = write_file(
+      dir, "deck.yaml",
+      "include: [frag/a.yaml, frag/b.yaml]\nsample: {size: [1, 1, 1], spacing: 0.1}\n");
+  const DeckResult r = load_deck(deck.string(), {"indenter.enabled=yes"});
+  CHECK(r.config.beam.young_modulus == 2e9);
+  CHECK(r.config.beam.radius_ratio == 0.1);
+  CHECK(r.config.indenter.enabled);
+  fs::remove_all(dir);
+}
+
 TEST_CASE("resolved text reloads to the same configuration", "[deck]") {
   const fs::path dir = scratch_dir();
   std::vector<std::string> decks = {(kDecks / "good_basic.yaml").string(),
