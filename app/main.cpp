@@ -2,12 +2,14 @@
 // to exit codes: 0 success, 1 internal error, 2 bad input, 3 numerical failure.
 #include <CLI/CLI.hpp>
 
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include "core/state/error.hpp"
+#include "io/calibrate.hpp"
 #include "io/deck.hpp"
 #include "io/runner.hpp"
 #include "io/schema.hpp"
@@ -42,6 +44,9 @@ int dispatch(int argc, char** argv) {
   add_common(check, a, false);
   auto* sample = app.add_subcommand("sample", "Build the deck's sample and save it to HDF5");
   add_common(sample, a, true);
+  auto* calibrate = app.add_subcommand("calibrate",
+                                       "Fit beam parameters to macroscopic targets (tensile)");
+  add_common(calibrate, a, true);
   app.add_subcommand("schema", "List every deck key: type, unit, default, range, meaning");
 
   try {
@@ -61,12 +66,21 @@ int dispatch(int argc, char** argv) {
     return 0;
   }
   if (sample->parsed()) return granosim::sample_config(deck.config, a.deck, a.opt);
+  if (calibrate->parsed()) {
+    std::string cmd = "granosim";
+    for (int k = 1; k < argc; ++k) cmd += std::string(" ") + argv[k];
+    return granosim::calibrate_config(deck.config, a.deck, cmd, a.opt);
+  }
   return granosim::run_config(deck.config, a.deck, a.opt);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Idle OpenMP threads sleep instead of spinning (unless the user chose otherwise): with
+  // more runnable threads than cores (batch jobs, CI, a busy workstation) spinning threads
+  // steal the cores the others need and runs slow down many-fold. Results do not change.
+  setenv("OMP_WAIT_POLICY", "passive", 0);
   try {
     return dispatch(argc, argv);
   } catch (const granosim::UserError& e) {

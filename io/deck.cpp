@@ -1143,6 +1143,53 @@ RunConfig map_config(Store& st, Errors& e) {
   sp.max_travel = r.num("stop.max_travel", kInfinity);
   sp.ruin_fraction = r.num("stop.ruin_fraction");
 
+  TestSpec& t = c.test;
+  t.kind = pick(r.word("test.type"), {std::pair{"none", TestKind::none},
+                                      {"tensile", TestKind::tensile},
+                                      {"bending", TestKind::bending},
+                                      {"torsion", TestKind::torsion}});
+  t.grip_thickness = r.num("test.grip_thickness");
+  t.method = pick(r.word("test.method"), {std::pair{"relaxation", LoadingMethod::relaxation},
+                                          {"loading", LoadingMethod::loading}});
+  t.increment = r.num("test.increment");
+  t.increments = r.integer("test.increments");
+  t.strain_rate = r.num("test.strain_rate");
+  t.max_strain = r.num("test.max_strain");
+  t.tolerance = r.num("test.tolerance");
+  t.check_interval = r.integer("test.check_interval");
+  t.max_relax_steps = r.integer("test.max_relax_steps");
+  t.stop_drop = r.num("test.stop_drop");
+  t.middle_fraction = r.num("test.middle_fraction");
+  if (t.kind != TestKind::none) {
+    r.require("test.grip_thickness", "test.type");
+    if (c.sample.shape.kind != ShapeKind::cylinder && c.sample.source != SampleSource::file)
+      r.error("test.type", "sample.shape",
+              "contradictory settings: test.type " + r.word("test.type") +
+                  " needs a cylinder along x, found shape " + r.word("sample.shape"));
+  }
+  if (t.method == LoadingMethod::loading) r.require("test.strain_rate", "test.method");
+
+  CalibrateSpec& cb = c.calibrate;
+  cb.young_modulus = r.num("calibrate.young_modulus");
+  cb.poisson_ratio = r.num("calibrate.poisson_ratio");
+  cb.strength = r.num("calibrate.strength");
+  cb.seeds = r.integer("calibrate.seeds");
+  cb.radius_ratio_min = r.num("calibrate.radius_ratio_min");
+  cb.radius_ratio_max = r.num("calibrate.radius_ratio_max");
+  cb.poisson_tolerance = r.num("calibrate.poisson_tolerance");
+  cb.max_iterations = r.integer("calibrate.max_iterations");
+  cb.failure = r.flag("calibrate.failure");
+  cb.threshold_min = r.num("calibrate.threshold_min");
+  cb.threshold_max = r.num("calibrate.threshold_max");
+  cb.threshold_count = r.integer("calibrate.threshold_count");
+  cb.output = r.word("calibrate.output");
+  if (cb.radius_ratio_min >= cb.radius_ratio_max)
+    r.error("calibrate.radius_ratio_max", "calibrate.radius_ratio_max",
+            "contradictory settings: expected radius_ratio_max > radius_ratio_min");
+  if (cb.threshold_min >= cb.threshold_max)
+    r.error("calibrate.threshold_max", "calibrate.threshold_max",
+            "contradictory settings: expected threshold_max > threshold_min");
+
   OutputSpec& o = c.output;
   o.curve_every = r.integer("output.curve_every");
   o.field_every = r.integer("output.field_every");

@@ -1,6 +1,7 @@
 #include "io/runner.hpp"
 
 #include <omp.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -11,8 +12,11 @@
 #include <memory>
 
 #include "core/integrate/simulation.hpp"
+#include "core/model/failure.hpp"
+#include "core/measure/indentation.hpp"
 #include "core/measure/observers.hpp"
 #include "core/scene/assemble.hpp"
+#include "core/scene/mechanical_test.hpp"
 #include "core/scene/scene.hpp"
 #include "core/state/error.hpp"
 #include "io/csv.hpp"
@@ -43,6 +47,13 @@ int set_threads(int requested) {
 
 std::string out_dir_for(const RunOptions& opt, const std::string& deck_path) {
   return opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
+}
+
+// Peak resident memory of this process so far, MB.
+double peak_memory_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
 void make_dir(const std::string& dir) {
@@ -109,6 +120,53 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
+// The mechanical test's records (test.csv) and its results (summary.yaml, test.*).
+void write_test(const MechanicalTestStage& test, const std::string& dir, Summary& summary) {
+  std::vector<std::vector<double>> rows;
+  for (const auto& r : test.records())
+    rows.push_back({static_cast<double>(r.step), r.time, r.strain, r.load, r.imbalance, r.stress,
+                    r.lateral_strain, r.converged ? 1.0 : 0.0});
+  write_csv_table((fs::path(dir) / "test.csv").string(),
+                  {"step", "time_s", "strain", "load_N_or_Nm", "imbalance_N_or_Nm", "stress_Pa",
+                   "lateral_strain", "converged"},
+                  rows);
+  const TestResult res = test.result();
+  summary.set("test.records", static_cast<std::int64_t>(test.records().size()));
+  summary.set("test.unconverged_increments", res.unconverged);
+  if (res.kind == TestKind::tensile) {
+    summary.set("test.young_modulus_Pa", res.young_modulus);
+    summary.set("test.poisson_ratio", res.poisson_ratio);
+  } else {
+    summary.set("test.modulus_Pa", res.modulus);
+  }
+  summary.set("test.peak_stress_Pa", res.peak_stress);
+  summary.set("test.peak_strain", res.peak_strain);
+  summary.set("test.failed", res.failed);
+}
+
+// Failure events (critical_elements.csv, broken_beams.csv; only when a criterion is active)
+// and figures (summary failure.*). Also called after a numerical failure.
+void write_failure(const Simulation& sim, const std::string& dir, Summary& summary) {
+  summary.set("failure.criterion", to_string(sim.config.failure.criterion));
+  const auto* stage = sim.find_stage<FailureStage>();
+  if (!stage) return;
+  const FailureLog& log = stage->log();
+  write_csv_table((fs::path(dir) / "critical_elements.csv").string(), critical_element_columns(),
+                  critical_element_rows(log));
+  write_csv_table((fs::path(dir) / "broken_beams.csv").string(), broken_beam_columns(),
+                  broken_beam_rows(log));
+  summary.set("failure.threshold_Pa", stage->threshold());
+  summary.set("failure.critical_elements", static_cast<std::int64_t>(log.critical.size()));
+  summary.set("failure.broken_beams", static_cast<std::int64_t>(log.broken.size()));
+  summary.set("failure.first_break_step", log.first_break_step());
+  summary.set("failure.first_break_time_s", log.first_break_time());
+  std::int64_t by_mode[4] = {0, 0, 0, 0};
+  for (const auto& e : log.broken) ++by_mode[static_cast<int>(e.mode)];
+  for (int k = 0; k < 4; ++k)
+    summary.set(std::string("failure.broken_by_mode.") + to_string(static_cast<BreakMode>(k)),
+                by_mode[k]);
+}
+
 }  // namespace
 
 int run_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
@@ -118,7 +176,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   State st = assemble(sample, config.material, config.beam);
   Simulation sim(std::move(st.elements), std::move(st.beams), config);
   sim.threads = threads;
-  setup_scene(sim);
+  setup_scene(sim, sample.shape);
   const std::vector<Column> columns = make_columns(config.output.curves, sim);
 
   const std::string dir = out_dir_for(opt, deck_path);
@@ -140,9 +198,11 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   std::fflush(stdout);
 
   std::vector<double> row(columns.size());
+  IndentationLog indentation_log;  // rows for the indentation figures (no-op without indenter)
   sim.on_output = [&](const Simulation& s) {
     for (std::size_t k = 0; k < columns.size(); ++k) row[k] = columns[k].value(s);
     curves.row(row);
+    indentation_log.record(s);
   };
   if (fields) sim.on_snapshot = [&](const Simulation& s) { fields->write(s); };
   Progress progress(opt.quiet);
@@ -165,6 +225,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     summary.set("run.status", "numerical_failure");
     summary.set("run.message", std::string(e.what()));
     summary.set("run.steps", sim.step);
+    write_failure(sim, dir, summary);
     summary.write((fs::path(dir) / "summary.yaml").string());
     std::cerr << "granosim: " << e.what() << "\n(last state written to " << dir
               << "/fields.h5)\n";
@@ -185,8 +246,17 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("run.bond_steps_per_second", bps);
   summary.set("run.broken_beams", broken_beam_count(sim));
   summary.set("run.critical_elements", critical_element_count(sim));
+  write_failure(sim, dir, summary);
+  summary.set("run.peak_memory_MB", peak_memory_mb());
+  if (const auto* test = sim.find_stage<MechanicalTestStage>()) write_test(*test, dir, summary);
   summary.set("run.kinetic_energy_J", sim.kinetic_energy());
   summary.set("run.elastic_energy_J", elastic_energy(sim));
+  for (const IndentationFigure& f : indentation_figures(sim, indentation_log)) {
+    if (f.integer)
+      summary.set("indentation." + f.key, static_cast<std::int64_t>(f.value));
+    else
+      summary.set("indentation." + f.key, f.value);
+  }
   summary.write((fs::path(dir) / "summary.yaml").string());
   std::printf("done: %lld steps (%s) in %.2f s wall, %.0f steps/s, %.3g bond-steps/s\n",
               static_cast<long long>(res.steps), res.stop_reason.c_str(), res.wall_seconds, sps,

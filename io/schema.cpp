@@ -29,7 +29,7 @@ using D = Dimension;
 
 constexpr const char* kFaces = "-x|+x|-y|+y|-z|+z";
 constexpr const char* kCurves =
-    "step|time|kinetic_energy|elastic_energy|broken_beams|critical_elements|"
+    "step|time|kinetic_energy|elastic_energy|broken_beams|critical_elements|indenter|"
     "group_force:NAME|group_displacement:NAME";
 
 const KeyDecl kKeys[] = {
@@ -160,6 +160,57 @@ const KeyDecl kKeys[] = {
     {"stop.ruin_fraction", K::number, D::none, "0", "[0, 1)",
      "stop when the load falls below this fraction of its peak after cracking (0: off)"},
     // outputs (DESIGN.md 5)
+    // mechanical tests (DESIGN.md 3.6)
+    {"test.type", K::choice, D::none, "none", "none|tensile|bending|torsion",
+     "mechanical test on a cylinder along x: grips at both ends pulled apart, bent or twisted"},
+    {"test.grip_thickness", K::number, D::length, "(none)", "(0, inf)",
+     "grips: element centres within this distance of each end (required for a test)"},
+    {"test.method", K::choice, D::none, "relaxation", "relaxation|loading",
+     "quasi-static strain increments each relaxed to equilibrium, or continuous loading"},
+    {"test.increment", K::number, D::none, "1e-4", "(0, 0.1]",
+     "relaxation: nominal strain per increment (surface strain for bending and torsion)"},
+    {"test.increments", K::integer, D::none, "1", "[1, inf)",
+     "relaxation: maximum number of increments"},
+    {"test.strain_rate", K::number, D::none, "(none)", "(0, inf)",
+     "loading: nominal strain rate, 1/s (required for method loading)"},
+    {"test.max_strain", K::number, D::none, "0.01", "(0, 1]", "stop at this nominal strain"},
+    {"test.tolerance", K::number, D::none, "1e-4", "(0, 0.1]",
+     "relaxation: equilibrium when the load changes and the grips disagree by less than this"},
+    {"test.check_interval", K::integer, D::none, "200", "[1, inf)",
+     "relaxation: steps between equilibrium checks"},
+    {"test.max_relax_steps", K::integer, D::none, "200000", "[1, inf)",
+     "relaxation: step budget of one increment (not converged: reported)"},
+    {"test.stop_drop", K::number, D::none, "0.5", "(0, 1)",
+     "failure: stop when the stress falls below this share of its peak"},
+    {"test.middle_fraction", K::number, D::none, "0.5", "(0, 1]",
+     "tensile: central share of the length where the lateral strain is measured"},
+    // calibration (DESIGN.md 4)
+    {"calibrate.young_modulus", K::number, D::pressure, "72.5e9", "(0, inf)",
+     "target macroscopic Young's modulus E_M"},
+    {"calibrate.poisson_ratio", K::number, D::none, "0.17", "(-1, 0.5)",
+     "target macroscopic Poisson ratio nu_M"},
+    {"calibrate.strength", K::number, D::pressure, "50e6", "(0, inf)",
+     "target macroscopic tensile failure stress"},
+    {"calibrate.seeds", K::integer, D::none, "4", "[1, 100]",
+     "independent samples: seeds sample.seed, sample.seed + 1, ..."},
+    {"calibrate.radius_ratio_min", K::number, D::none, "0.1", "(0, 2]",
+     "lower end of the radius-ratio search"},
+    {"calibrate.radius_ratio_max", K::number, D::none, "1.5", "(0, 2]",
+     "upper end of the radius-ratio search"},
+    {"calibrate.poisson_tolerance", K::number, D::none, "0.002", "(0, 0.1]",
+     "absolute tolerance on the mean nu_M"},
+    {"calibrate.max_iterations", K::integer, D::none, "12", "[1, 100]",
+     "maximum radius-ratio iterations"},
+    {"calibrate.failure", K::boolean, D::none, "false", "",
+     "also calibrate the hydrostatic failure threshold (tensile runs to failure)"},
+    {"calibrate.threshold_min", K::number, D::pressure, "40e6", "(0, inf)",
+     "failure step: lowest trial threshold"},
+    {"calibrate.threshold_max", K::number, D::pressure, "90e6", "(0, inf)",
+     "failure step: highest trial threshold"},
+    {"calibrate.threshold_count", K::integer, D::none, "3", "[2, 20]",
+     "failure step: number of trial thresholds (evenly spaced)"},
+    {"calibrate.output", K::string, D::none, "(none)", "",
+     "YAML fragment written by calibrate (default OUT/material.yaml)"},
     {"output.curve_every", K::integer, D::none, "100", "[1, inf)", "steps between CSV curve rows"},
     {"output.field_every", K::integer, D::none, "0", "[0, inf)",
      "steps between HDF5 snapshots (0: first and last only)"},

@@ -7,6 +7,7 @@ namespace granosim {
 
 // Add the stages the configuration asks for, in loop order: boundary groups first (they
 // prescribe kinematics), then contact (indenter), then failure criteria.
-void setup_scene(Simulation& sim);
+// `shape` is the sample's shape (mechanical tests need the cylinder radius).
+void setup_scene(Simulation& sim, const ShapeSpec& shape);
 
 }  // namespace granosim

@@ -145,6 +145,41 @@ struct OutputSpec {
   bool fields = true;               // write HDF5 + XDMF
 };
 
+// ---- mechanical tests (DESIGN.md 3.6): cylinders along x, grips at both ends ------------
+enum class TestKind { none, tensile, bending, torsion };
+enum class LoadingMethod { relaxation, loading };
+struct TestSpec {
+  TestKind kind = TestKind::none;
+  double grip_thickness = 0.0;  // m, slab of element centres at each end
+  LoadingMethod method = LoadingMethod::relaxation;
+  double increment = 1e-4;         // nominal strain per increment (relaxation)
+  std::int64_t increments = 1;     // maximum number of increments (relaxation)
+  double strain_rate = 0.0;        // 1/s, nominal strain rate (loading)
+  double max_strain = 0.01;        // stop at this nominal strain
+  double tolerance = 1e-4;         // relaxation: relative change and imbalance of the load
+  std::int64_t check_interval = 200;      // steps between equilibrium checks
+  std::int64_t max_relax_steps = 200000;  // per increment
+  double stop_drop = 0.5;        // stop when stress < stop_drop × peak after the peak
+  double middle_fraction = 0.5;  // central share of the length for the lateral strain
+};
+
+// ---- calibration (DESIGN.md 4) ------------------------------------------------------------
+struct CalibrateSpec {
+  double young_modulus = 72.5e9;  // Pa, target E_M
+  double poisson_ratio = 0.17;    // target ν_M
+  double strength = 50e6;         // Pa, target macroscopic tensile failure stress
+  std::int64_t seeds = 4;         // independent samples (seeds sample.seed, +1, ...)
+  double radius_ratio_min = 0.1;
+  double radius_ratio_max = 1.5;
+  double poisson_tolerance = 0.002;  // absolute, on the mean ν_M
+  std::int64_t max_iterations = 12;
+  bool failure = false;              // also calibrate σ_f^hyd
+  double threshold_min = 40e6;       // Pa, failure runs at thresholds in [min, max]
+  double threshold_max = 90e6;
+  std::int64_t threshold_count = 3;
+  std::string output;  // YAML fragment path (empty: OUT/material.yaml)
+};
+
 struct RunConfig {
   std::string title;
   SampleSpec sample;
@@ -156,6 +191,8 @@ struct RunConfig {
   IndenterSpec indenter;
   StopSpec stop;
   OutputSpec output;
+  TestSpec test;
+  CalibrateSpec calibrate;
   std::string deck_text;  // resolved deck, stored in outputs as metadata
 };
 

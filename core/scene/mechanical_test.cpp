@@ -1,0 +1,274 @@
+#include "core/scene/mechanical_test.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "core/sample/sample.hpp"
+#include "core/scene/assemble.hpp"
+#include "core/scene/boundary.hpp"
+#include "core/scene/scene.hpp"
+#include "core/state/error.hpp"
+
+namespace granosim {
+
+namespace {
+
+Vec3 centroid(const Elements& el, const std::vector<Index>& idx) {
+  Vec3 c = Vec3::Zero();
+  for (Index i : idx) c += el.position[static_cast<std::size_t>(i)];
+  return c / static_cast<double>(idx.size());
+}
+
+}  // namespace
+
+MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
+                                         double cylinder_radius)
+    : spec_(spec), radius_(cylinder_radius) {
+  const Bounds bb = sphere_bounds(sim.el);
+  double rmean = 0.0;
+  for (double r : sim.el.radius) rmean += r;
+  rmean /= static_cast<double>(sim.el.size());
+  x_mid_ = 0.5 * (bb.lower.x() + bb.upper.x());
+  const double half_middle = 0.5 * spec.middle_fraction * (bb.upper.x() - bb.lower.x());
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const Vec3& p = sim.el.position[i];
+    if (p.x() - bb.lower.x() <= spec.grip_thickness) {
+      left_.push_back(static_cast<Index>(i));
+    } else if (bb.upper.x() - p.x() <= spec.grip_thickness) {
+      right_.push_back(static_cast<Index>(i));
+    } else if (std::abs(p.x() - x_mid_) <= half_middle) {
+      // Lateral surface: centre within 1.5 mean radii of the outer surface.
+      const double rho = std::hypot(p.y(), p.z());
+      if (rho + sim.el.radius[i] >= radius_ - 1.5 * rmean) {
+        lateral_.push_back(static_cast<Index>(i));
+        rho0_.push_back(rho);
+      }
+    }
+  }
+  if (left_.empty() || right_.empty())
+    throw UserError("test.grip_thickness: a grip selects no element; make it thicker");
+  if (spec.kind == TestKind::tensile && lateral_.empty())
+    throw UserError("test.middle_fraction: no lateral-surface element in the middle part");
+  cl0_ = centroid(sim.el, left_);
+  cr0_ = centroid(sim.el, right_);
+  sep0_ = cr0_.x() - cl0_.x();
+  q0_ = sim.el.orientation;
+  // Grip degrees of freedom: tensile prescribes x only; bending and torsion clamp the grips.
+  const std::uint8_t mask = spec.kind == TestKind::tensile ? 0x01 : Simulation::kFixAll;
+  for (Index i : left_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
+  for (Index i : right_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
+  if (spec.method == LoadingMethod::relaxation) {
+    increment_ = 1;
+    set_strain(sim, spec.increment, true);
+  }
+}
+
+double MechanicalTestStage::grip_angle(double lambda) const {
+  // Right grip rotation; the left one turns the opposite way, the relative rotation is 2×.
+  if (spec_.kind == TestKind::bending) return 0.5 * lambda * sep0_ / radius_;  // κ = λ/R
+  return 0.5 * lambda * sep0_ / radius_;  // torsion: φ = γ sep0 / R
+}
+
+void MechanicalTestStage::set_strain(Simulation& sim, double lambda, bool affine_guess) {
+  const double dlambda = lambda - lambda_;
+  lambda_ = lambda;
+  auto& el = sim.el;
+  if (spec_.kind == TestKind::tensile) {
+    const double u = 0.5 * lambda * sep0_;
+    for (Index i : left_) el.position[static_cast<std::size_t>(i)].x() = sim.position0[static_cast<std::size_t>(i)].x() - u;
+    for (Index i : right_) el.position[static_cast<std::size_t>(i)].x() = sim.position0[static_cast<std::size_t>(i)].x() + u;
+    if (affine_guess) {
+      // Interior elements follow the affine axial field: relaxation starts close to the answer.
+      for (std::size_t i = 0; i < el.size(); ++i) {
+        if (sim.fixed[i] & 0x01) continue;
+        el.position[i].x() += dlambda * (el.position[i].x() - x_mid_);
+      }
+    }
+    return;
+  }
+  const Vec3 axis = spec_.kind == TestKind::bending ? Vec3::UnitZ() : Vec3::UnitX();
+  const double a = grip_angle(lambda);
+  auto place = [&](const std::vector<Index>& grip, const Vec3& c, double angle) {
+    const Quat R(Eigen::AngleAxisd(angle, axis));
+    for (Index idx : grip) {
+      const auto i = static_cast<std::size_t>(idx);
+      el.position[i] = c + R * (sim.position0[i] - c);
+      el.orientation[i] = (R * q0_[i]).normalized();
+      el.velocity[i].setZero();
+      el.angular_velocity[i].setZero();
+    }
+  };
+  place(left_, cl0_, -a);
+  place(right_, cr0_, a);
+  if (affine_guess) {
+    // Interior: each cross-section rotated by the interpolated grip angle.
+    const double da = grip_angle(dlambda);
+    for (std::size_t i = 0; i < el.size(); ++i) {
+      if (sim.fixed[i] == Simulation::kFixAll) continue;
+      const double s = (el.position[i].x() - x_mid_) / (0.5 * sep0_);
+      const Quat R(Eigen::AngleAxisd(s * da, axis));
+      const Vec3 c(el.position[i].x(), 0.0, 0.0);
+      el.position[i] = c + R * (el.position[i] - c);
+      el.orientation[i] = (R * el.orientation[i]).normalized();
+    }
+  }
+}
+
+void MechanicalTestStage::prescribe(Simulation& sim) {
+  if (done_) return;
+  if (pending_increment_) {
+    // Applied before the force evaluation of this step, so the loop's forces stay consistent.
+    pending_increment_ = false;
+    ++increment_;
+    increment_start_ = sim.step;
+    set_strain(sim, static_cast<double>(increment_) * spec_.increment, true);
+    return;
+  }
+  if (spec_.method == LoadingMethod::loading) {
+    // Grips move with the nominal strain rate; velocities set so the loop stays consistent.
+    set_strain(sim, spec_.strain_rate * sim.time, false);
+    if (spec_.kind == TestKind::tensile) {
+      const double v = 0.5 * spec_.strain_rate * sep0_;
+      for (Index i : left_) sim.el.velocity[static_cast<std::size_t>(i)].x() = -v;
+      for (Index i : right_) sim.el.velocity[static_cast<std::size_t>(i)].x() = v;
+    }
+  }
+}
+
+double MechanicalTestStage::grip_load(const Simulation& sim, bool right_grip) const {
+  const auto& grip = right_grip ? right_ : left_;
+  const Vec3 c = centroid(sim.el, grip);
+  const double sense = right_grip ? -1.0 : 1.0;  // the sample pulls the right grip back (−x)
+  if (spec_.kind == TestKind::tensile) {
+    double f = 0.0;
+    for (Index i : grip) f += sim.el.force[static_cast<std::size_t>(i)].x();
+    return sense * f;
+  }
+  const Vec3 axis = spec_.kind == TestKind::bending ? Vec3::UnitZ() : Vec3::UnitX();
+  double m = 0.0;
+  for (Index idx : grip) {
+    const auto i = static_cast<std::size_t>(idx);
+    m += ((sim.el.position[i] - c).cross(sim.el.force[i]) + sim.el.torque[i]).dot(axis);
+  }
+  return sense * m;
+}
+
+TestRecord MechanicalTestStage::measure(const Simulation& sim) const {
+  TestRecord r;
+  r.step = sim.step;
+  r.time = sim.time;
+  r.strain = lambda_;
+  const double qr = grip_load(sim, true);
+  const double ql = grip_load(sim, false);
+  r.load = 0.5 * (qr + ql);
+  r.imbalance = 0.5 * std::abs(qr - ql);
+  const double R = radius_;
+  const double pi = std::numbers::pi;
+  switch (spec_.kind) {
+    case TestKind::tensile: r.stress = r.load / (pi * R * R); break;
+    case TestKind::bending: r.stress = r.load * R / (0.25 * pi * R * R * R * R); break;
+    case TestKind::torsion: r.stress = 2.0 * r.load / (pi * R * R * R); break;
+    case TestKind::none: break;
+  }
+  if (!lateral_.empty()) {
+    double s = 0.0;
+    for (std::size_t k = 0; k < lateral_.size(); ++k) {
+      const Vec3& p = sim.el.position[static_cast<std::size_t>(lateral_[k])];
+      s += (std::hypot(p.y(), p.z()) - rho0_[k]) / rho0_[k];
+    }
+    r.lateral_strain = s / static_cast<double>(lateral_.size());
+  }
+  return r;
+}
+
+void MechanicalTestStage::after_forces(Simulation& sim) {
+  if (done_) return;
+  auto finish_if_failed = [&](const TestRecord& r) {
+    peak_ = std::max(peak_, r.stress);
+    if (peak_ > 0.0 && r.stress < spec_.stop_drop * peak_) {
+      done_ = true;
+      done_reason_ = "test_failure";
+    } else if (lambda_ >= spec_.max_strain - 1e-15) {
+      done_ = true;
+      done_reason_ = "test_max_strain";
+    }
+  };
+  if (spec_.method == LoadingMethod::loading) {
+    if (sim.step % spec_.check_interval != 0) return;
+    const TestRecord r = measure(sim);
+    records_.push_back(r);
+    finish_if_failed(r);
+    return;
+  }
+  // Relaxation: equilibrium when the load has settled and both grips carry the same load.
+  if (sim.step == 0 || sim.step % spec_.check_interval != 0) return;
+  TestRecord r = measure(sim);
+  const double scale = std::max(std::abs(r.load), 1e-300);
+  const bool settled = std::abs(r.load - last_load_) <= spec_.tolerance * scale &&
+                       r.imbalance <= spec_.tolerance * scale;
+  const bool budget = sim.step - increment_start_ >= spec_.max_relax_steps;
+  last_load_ = r.load;
+  if (!settled && !budget) return;
+  r.converged = settled;
+  if (!settled) ++unconverged_;
+  records_.push_back(r);
+  finish_if_failed(r);
+  if (done_) return;
+  if (increment_ >= spec_.increments) {
+    done_ = true;
+    done_reason_ = "test_increments";
+    return;
+  }
+  pending_increment_ = true;
+}
+
+bool MechanicalTestStage::wants_stop(const Simulation&, std::string& reason) {
+  if (done_) reason = done_reason_;
+  return done_;
+}
+
+TestResult MechanicalTestStage::result() const {
+  TestResult res;
+  res.kind = spec_.kind;
+  res.unconverged = unconverged_;
+  res.failed = done_reason_ == "test_failure";
+  for (const auto& r : records_) {
+    if (r.stress > res.peak_stress) {
+      res.peak_stress = r.stress;
+      res.peak_strain = r.strain;
+    }
+  }
+  // Elastic slope: least squares through the origin over the linear part (records up to half
+  // the peak stress when the sample failed, all records otherwise).
+  double sxx = 0.0, sxy = 0.0, slat = 0.0;
+  for (const auto& r : records_) {
+    if (r.strain <= 0.0) continue;
+    if (res.failed && r.stress > 0.5 * res.peak_stress) break;
+    sxx += r.strain * r.strain;
+    sxy += r.strain * r.stress;
+    slat += r.strain * r.lateral_strain;
+  }
+  if (sxx > 0.0) {
+    res.modulus = sxy / sxx;
+    if (spec_.kind == TestKind::tensile) {
+      res.young_modulus = res.modulus;
+      res.poisson_ratio = -slat / sxx;
+    }
+  }
+  return res;
+}
+
+TestResult run_mechanical_test(const Sample& sample, const RunConfig& config,
+                               std::vector<TestRecord>* records) {
+  if (config.test.kind == TestKind::none) throw UserError("test.type: no mechanical test set");
+  State st = assemble(sample, config.material, config.beam);
+  Simulation sim(std::move(st.elements), std::move(st.beams), config);
+  setup_scene(sim, sample.shape);
+  sim.run();
+  const auto* test = sim.find_stage<MechanicalTestStage>();
+  GRANOSIM_CHECK(test != nullptr, "mechanical test stage missing");
+  if (records) *records = test->records();
+  return test->result();
+}
+
+}  // namespace granosim

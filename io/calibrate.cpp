@@ -1,0 +1,289 @@
+#include "io/calibrate.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "core/sample/sample.hpp"
+#include "core/scene/mechanical_test.hpp"
+#include "core/state/error.hpp"
+#include "io/csv.hpp"
+#include "io/summary.hpp"
+
+namespace granosim {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Stat {
+  double mean = 0.0, std = 0.0;
+};
+
+Stat stat(const std::vector<double>& v) {
+  Stat s;
+  for (double x : v) s.mean += x;
+  s.mean /= static_cast<double>(v.size());
+  for (double x : v) s.std += (x - s.mean) * (x - s.mean);
+  s.std = v.size() > 1 ? std::sqrt(s.std / static_cast<double>(v.size() - 1)) : 0.0;
+  return s;
+}
+
+struct Elastic {
+  Stat young, poisson;
+};
+
+class Calibrator {
+ public:
+  Calibrator(const RunConfig& config, const std::string& dir) : config_(config), dir_(dir) {
+    const auto& cb = config.calibrate;
+    for (std::int64_t k = 0; k < cb.seeds; ++k) {
+      SampleSpec spec = config.sample;
+      spec.seed = config.sample.seed + static_cast<std::uint64_t>(k);
+      std::printf("calibrate: building sample %lld/%lld (seed %llu)\n",
+                  static_cast<long long>(k + 1), static_cast<long long>(cb.seeds),
+                  static_cast<unsigned long long>(spec.seed));
+      std::fflush(stdout);
+      samples_.push_back(obtain_sample(spec));
+      if (spec.source == SampleSource::file) break;  // one file: one sample
+    }
+    const auto n = samples_.front().report.elements;
+    if (n < 1000) {
+      throw UserError("sample.elements: " + std::to_string(n) +
+                      " elements are too few for transferable micro parameters: calibration "
+                      "needs at least 1000 (the paper's results are stable above 10 000)");
+    }
+    if (n < 10000) {
+      std::printf("calibrate: note: %lld elements; the paper's parameters are stable above "
+                  "10 000, expect a few %% of sample-size bias\n",
+                  static_cast<long long>(n));
+    }
+  }
+
+  Elastic elastic(double ratio, double young) {
+    RunConfig c = config_;
+    c.beam.radius_ratio = ratio;
+    c.beam.young_modulus = young;
+    c.failure.criterion = CriterionKind::none;
+    c.test.method = LoadingMethod::relaxation;
+    std::vector<double> e, nu;
+    for (const auto& s : samples_) {
+      const TestResult r = run_mechanical_test(s, c);
+      if (r.unconverged > 0)
+        std::printf("calibrate: warning: %lld increments did not reach equilibrium "
+                    "(raise test.max_relax_steps)\n", static_cast<long long>(r.unconverged));
+      e.push_back(r.young_modulus);
+      nu.push_back(r.poisson_ratio);
+    }
+    Elastic out{stat(e), stat(nu)};
+    rows_.push_back({static_cast<double>(rows_.size()), ratio, young, out.young.mean,
+                     out.young.std, out.poisson.mean, out.poisson.std, 0.0, 0.0, 0.0});
+    std::printf("  radius_ratio %.6f, E_mu %.6g Pa -> E_M %.6g +- %.3g Pa, nu_M %.5f +- %.5f\n",
+                ratio, young, out.young.mean, out.young.std, out.poisson.mean, out.poisson.std);
+    std::fflush(stdout);
+    return out;
+  }
+
+  Stat strength(double ratio, double young, double threshold) {
+    RunConfig c = config_;
+    c.beam.radius_ratio = ratio;
+    c.beam.young_modulus = young;
+    c.failure.criterion = CriterionKind::hydrostatic;
+    c.failure.hydrostatic_threshold = threshold;
+    c.test.method = LoadingMethod::loading;
+    std::vector<double> s;
+    for (const auto& smp : samples_) {
+      const TestResult r = run_mechanical_test(smp, c);
+      if (!r.failed)
+        throw UserError("test.max_strain: a failure run reached max_strain " +
+                        std::to_string(c.test.max_strain) + " without failing; raise it");
+      s.push_back(r.peak_stress);
+    }
+    const Stat st = stat(s);
+    rows_.push_back({static_cast<double>(rows_.size()), ratio, young, 0, 0, 0, 0, threshold,
+                     st.mean, st.std});
+    std::printf("  threshold %.6g Pa -> failure stress %.6g +- %.3g Pa\n", threshold, st.mean,
+                st.std);
+    std::fflush(stdout);
+    return st;
+  }
+
+  void write_rows() const {
+    write_csv_table((fs::path(dir_) / "calibration.csv").string(),
+                    {"evaluation", "radius_ratio", "beam_young_modulus_Pa", "young_modulus_Pa",
+                     "young_modulus_std_Pa", "poisson_ratio", "poisson_ratio_std",
+                     "hydrostatic_threshold_Pa", "failure_stress_Pa", "failure_stress_std_Pa"},
+                    rows_);
+  }
+  std::size_t samples() const { return samples_.size(); }
+  std::int64_t elements() const { return samples_.front().report.elements; }
+
+ private:
+  RunConfig config_;
+  std::string dir_;
+  std::vector<Sample> samples_;
+  std::vector<std::vector<double>> rows_;
+};
+
+std::string g17(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+}  // namespace
+
+int calibrate_config(const RunConfig& config, const std::string& deck_path,
+                     const std::string& command_line, const RunOptions& opt) {
+  const auto& cb = config.calibrate;
+  if (config.test.kind != TestKind::tensile)
+    throw UserError("test.type: calibrate runs tensile tests, set test.type: tensile");
+  if (cb.failure && !(config.test.strain_rate > 0.0))
+    throw UserError("test.strain_rate: calibrate.failure runs tensile tests to failure by "
+                    "continuous loading; give test.strain_rate");
+  omp_set_num_threads(opt.threads > 0 ? opt.threads : omp_get_num_procs());
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string dir = opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
+  Calibrator cal(config, dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
+
+  // Step 1: radius ratio for the target ν_M (regula falsi, Illinois variant).
+  const double target_nu = cb.poisson_ratio;
+  const double E0 = config.beam.young_modulus > 0 ? config.beam.young_modulus : 1e11;
+  std::printf("calibrate: step 1, radius ratio for nu_M = %.4f\n", target_nu);
+  double a = cb.radius_ratio_min, b = cb.radius_ratio_max;
+  Elastic ea = cal.elastic(a, E0), eb = cal.elastic(b, E0);
+  double fa = ea.poisson.mean - target_nu, fb = eb.poisson.mean - target_nu;
+  if (fa * fb > 0.0) {
+    std::ostringstream os;
+    os << "calibrate.poisson_ratio: the target " << target_nu
+       << " is outside what the beams give with this sample: nu_M = " << ea.poisson.mean
+       << " at radius ratio " << a << " and " << eb.poisson.mean << " at " << b
+       << " (widen calibrate.radius_ratio_min/max or change the target)";
+    throw UserError(os.str());
+  }
+  double ratio = 0.0;
+  Elastic best;
+  int side = 0;
+  for (std::int64_t it = 0; it < cb.max_iterations; ++it) {
+    ratio = (a * fb - b * fa) / (fb - fa);
+    best = cal.elastic(ratio, E0);
+    const double f = best.poisson.mean - target_nu;
+    if (std::abs(f) <= cb.poisson_tolerance) break;
+    if (f * fb > 0.0) {
+      b = ratio;
+      fb = f;
+      if (side == -1) fa *= 0.5;
+      side = -1;
+    } else {
+      a = ratio;
+      fa = f;
+      if (side == 1) fb *= 0.5;
+      side = 1;
+    }
+  }
+  const bool nu_ok = std::abs(best.poisson.mean - target_nu) <= cb.poisson_tolerance;
+  // Step 2: exact rescaling of E_μ.
+  const double young = E0 * cb.young_modulus / best.young.mean;
+  std::printf("calibrate: step 2, E_mu = %.6g Pa (rescaled for E_M = %.4g Pa); check:\n", young,
+              cb.young_modulus);
+  const Elastic check = cal.elastic(ratio, young);
+
+  // Step 3: failure threshold.
+  double threshold = 0.0, slope = 0.0, intercept = 0.0;
+  if (cb.failure) {
+    std::printf("calibrate: step 3, hydrostatic threshold for a %.4g Pa tensile strength\n",
+                cb.strength);
+    std::vector<double> xs, ys;
+    for (std::int64_t k = 0; k < cb.threshold_count; ++k) {
+      const double t = cb.threshold_min + (cb.threshold_max - cb.threshold_min) *
+                                              static_cast<double>(k) /
+                                              static_cast<double>(cb.threshold_count - 1);
+      xs.push_back(t);
+      ys.push_back(cal.strength(ratio, young, t).mean);
+    }
+    const Stat sx = stat(xs), sy = stat(ys);
+    double sxy = 0.0, sxx = 0.0;
+    for (std::size_t k = 0; k < xs.size(); ++k) {
+      sxy += (xs[k] - sx.mean) * (ys[k] - sy.mean);
+      sxx += (xs[k] - sx.mean) * (xs[k] - sx.mean);
+    }
+    slope = sxy / sxx;
+    intercept = sy.mean - slope * sx.mean;
+    threshold = (cb.strength - intercept) / slope;
+    std::printf("calibrate: failure stress = %.4f x threshold + %.4g Pa -> threshold %.6g Pa\n",
+                slope, intercept, threshold);
+  }
+  cal.write_rows();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // The YAML fragment decks include.
+  const std::string frag = cb.output.empty() ? (fs::path(dir) / "material.yaml").string()
+                                             : cb.output;
+  std::ostringstream y;
+  const std::time_t now = std::time(nullptr);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
+  y << "# Calibrated micro parameters (granosim " << GRANOSIM_VERSION << ", " << date << ").\n"
+    << "# Made by: " << command_line << "\n"
+    << "# " << cal.samples() << " samples of " << cal.elements() << " elements; targets E_M = "
+    << cb.young_modulus << " Pa, nu_M = " << target_nu;
+  if (cb.failure) y << ", tensile strength " << cb.strength << " Pa";
+  y << "\n# Measured with these values: E_M = " << check.young.mean << " +- " << check.young.std
+    << " Pa, nu_M = " << check.poisson.mean << " +- " << check.poisson.std << "\n";
+  if (cb.failure)
+    y << "# Failure fit: strength = " << slope << " x threshold + " << intercept << " Pa\n";
+  y << "beam:\n  young_modulus: " << g17(young) << "\n  poisson_ratio: "
+    << g17(config.beam.poisson_ratio) << "\n  radius_ratio: " << g17(ratio) << "\n";
+  if (cb.failure)
+    y << "failure:\n  criterion: hydrostatic\n  hydrostatic_threshold: " << g17(threshold)
+      << "\n";
+  fs::create_directories(fs::path(frag).parent_path().empty() ? fs::path(".")
+                                                              : fs::path(frag).parent_path());
+  {
+    std::ofstream f(frag + ".tmp");
+    f << y.str();
+    if (!f) throw UserError(frag + ": cannot write the calibration fragment");
+  }
+  fs::rename(frag + ".tmp", frag);
+
+  Summary s;
+  s.set("deck", deck_path);
+  s.set("calibrate.samples", static_cast<std::int64_t>(cal.samples()));
+  s.set("calibrate.elements", cal.elements());
+  s.set("calibrate.radius_ratio", ratio);
+  s.set("calibrate.beam_young_modulus_Pa", young);
+  s.set("calibrate.young_modulus_Pa", check.young.mean);
+  s.set("calibrate.young_modulus_std_Pa", check.young.std);
+  s.set("calibrate.poisson_ratio", check.poisson.mean);
+  s.set("calibrate.poisson_ratio_std", check.poisson.std);
+  s.set("calibrate.poisson_converged", nu_ok);
+  if (cb.failure) {
+    s.set("calibrate.hydrostatic_threshold_Pa", threshold);
+    s.set("calibrate.failure_slope", slope);
+    s.set("calibrate.failure_intercept_Pa", intercept);
+  }
+  s.set("calibrate.wall_time_s", wall);
+  s.set("calibrate.fragment", frag);
+  s.write((fs::path(dir) / "summary.yaml").string());
+  std::printf("calibrate: wrote %s (%.1f s)\n", frag.c_str(), wall);
+  if (!nu_ok) {
+    std::fprintf(stderr,
+                 "granosim: calibrate: nu_M did not reach the tolerance in %lld iterations\n",
+                 static_cast<long long>(cb.max_iterations));
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace granosim

@@ -1,0 +1,20 @@
+// `granosim calibrate` (DESIGN.md 4): fit the beam parameters to macroscopic targets.
+#pragma once
+
+#include <string>
+
+#include "core/state/config.hpp"
+#include "io/runner.hpp"
+
+namespace granosim {
+
+// 1. radius_ratio for the target ν_M (ν_M does not depend on E_μ): regula falsi on the mean
+//    over `calibrate.seeds` samples; 2. E_μ rescaled exactly for the target E_M (every beam
+//    stiffness is proportional to E_μ); 3. optionally σ_f^hyd for the target strength from a
+//    linear fit of tensile failure stress against the threshold (paper Fig. 8).
+// Writes OUT/calibration.csv, OUT/summary.yaml and the YAML fragment (calibrate.output or
+// OUT/material.yaml). Unreachable targets and too-small samples are UserErrors.
+int calibrate_config(const RunConfig& config, const std::string& deck_path,
+                     const std::string& command_line, const RunOptions& opt);
+
+}  // namespace granosim
