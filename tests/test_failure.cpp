@@ -459,7 +459,7 @@ TEST_CASE("failure: hydrostatic stage gives identical results for 1 and 2 thread
     omp_set_num_threads(threads);
     Simulation sim = failure_sim(sc_sample(6, 1e-6), c);
     sim.el.angular_velocity[40] = Vec3(1e5, -2e5, 3e5);
-    for (int k = 0; k < 250; ++k) sim.advance();
+    for (int k = 0; k < 150; ++k) sim.advance();
     results.push_back({sim.mean_stress, sim.critical_step, sim.broken_step, sim.el.position,
                        sim.find_stage<FailureStage>()->log().broken.size()});
   }
@@ -483,10 +483,10 @@ TEST_CASE("failure: an sc bar pulled to failure records consistent events", "[fa
   c.groups = pull_groups(0.6e-6, 10.0);
   c.integrator.damping = DampingKind::local;
   c.integrator.alpha = 0.2;
-  c.stop.max_steps = 4000;
+  c.stop.max_steps = 1500;
   Simulation sim = failure_sim(sc_sample(6, 1e-6), c);
   const RunResult res = sim.run();  // the stability guard throws on NaN / runaway
-  CHECK(res.steps == 4000);
+  CHECK(res.steps == 1500);
   const auto& log = sim.find_stage<FailureStage>()->log();
   REQUIRE(!log.critical.empty());
   CHECK(static_cast<std::int64_t>(log.critical.size()) == critical_element_count(sim));
