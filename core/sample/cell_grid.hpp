@@ -71,12 +71,14 @@ class CellGrid {
       lo[a] = std::max<std::int64_t>(0, c[a] - 1);
       hi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + 1);
     }
+    // The cells of one x-row are contiguous in items_: 9 ranges instead of 27 cells.
     for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
-      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-        for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
-          const std::size_t cell = static_cast<std::size_t>((z * dims_[1] + y) * dims_[0] + x);
-          for (std::size_t k = start_[cell]; k < start_[cell + 1]; ++k) f(items_[k]);
-        }
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        const std::size_t row = static_cast<std::size_t>((z * dims_[1] + y) * dims_[0]);
+        const std::size_t first = start_[row + static_cast<std::size_t>(lo[0])];
+        const std::size_t last = start_[row + static_cast<std::size_t>(hi[0]) + 1];
+        for (std::size_t k = first; k < last; ++k) f(items_[k]);
+      }
   }
 
  private:

@@ -168,6 +168,20 @@ void bond_cutoff(Sample& s, double factor) {
 }
 
 Sample build_sample(const SampleSpec& spec) {
+  // Bonding parameters first: a bad one should not wait for a packing.
+  const bool given_beams = spec.source == SampleSource::list && !spec.list_beams.empty();
+  if (!given_beams) {
+    std::ostringstream os;
+    if (spec.bonding == BondingKind::cutoff && !(spec.bond_cutoff > 0.0 && std::isfinite(spec.bond_cutoff))) {
+      os << "sample.bond_cutoff: factor must be positive, found " << spec.bond_cutoff;
+      throw UserError(os.str());
+    }
+    if (spec.bonding == BondingKind::delaunay &&
+        !(spec.hull_edge_factor > 0.0 && std::isfinite(spec.hull_edge_factor))) {
+      os << "sample.hull_edge_factor: factor must be positive, found " << spec.hull_edge_factor;
+      throw UserError(os.str());
+    }
+  }
   Sample s;
   switch (spec.source) {
     case SampleSource::lattice: s = build_lattice(spec); break;
@@ -178,7 +192,6 @@ Sample build_sample(const SampleSpec& spec) {
   }
   sort_spatially(s);
   // A list that names its beams keeps them; otherwise the bonding method makes them.
-  const bool given_beams = spec.source == SampleSource::list && !spec.list_beams.empty();
   if (!given_beams) {
     switch (spec.bonding) {
       case BondingKind::cutoff: bond_cutoff(s, spec.bond_cutoff); break;
