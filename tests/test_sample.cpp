@@ -407,3 +407,96 @@ TEST_CASE("impossible random packings are user errors naming the key", "[sample]
   spec.hull_edge_factor = 0.0;
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.hull_edge_factor"));
 }
+
+// ---- benchmark (hidden; scripts/bench_sample runs it) -----------------------------------
+
+namespace {
+
+// Peak resident memory of this process so far (VmHWM), MB. Cumulative over the process.
+double peak_memory_mb() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
+  return 0.0;
+}
+
+struct Timed {
+  Sample sample;
+  double seconds = 0.0;
+};
+
+Timed timed_build(const SampleSpec& spec) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Timed t;
+  t.sample = build_sample(spec);
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return t;
+}
+
+void print_report(const char* what, const SampleReport& r) {
+  std::printf(
+      "  %s: %lld elements, %lld beams, volume fraction %.4f, cardinal %.3f [%lld, %lld], "
+      "fabric deviator %.4f, mean overlap %.3f %% r (max %.2f %%), dropped edges %lld, "
+      "surface fraction %.3f\n",
+      what, static_cast<long long>(r.elements), static_cast<long long>(r.beams),
+      r.volume_fraction, r.cardinal_mean, static_cast<long long>(r.cardinal_min),
+      static_cast<long long>(r.cardinal_max), r.fabric_deviator,
+      100.0 * r.mean_overlap / r.radius_mean, 100.0 * r.max_overlap / r.radius_mean,
+      static_cast<long long>(r.dropped_edges), r.surface_fraction);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+// Box 40 × 20 × 40 µm (the paper's sample size), Delaunay bonding, seed 1, target 0.63.
+TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]") {
+  SampleSpec spec = random_spec(box_spec(40e-6, 20e-6, 40e-6), 0, BondingKind::delaunay);
+  std::printf("bench_sample: %d OpenMP threads; box 40 x 20 x 40 um, delaunay, seed 1\n",
+              omp_get_max_threads());
+  std::fflush(stdout);
+  auto median_build = [&](std::int64_t n, int runs, Sample& kept) {
+    spec.elements = n;
+    std::vector<double> times;
+    for (int k = 0; k < runs; ++k) {
+      Timed t = timed_build(spec);
+      std::printf("  %lld elements, run %d: %.2f s\n", static_cast<long long>(n), k + 1,
+                  t.seconds);
+      std::fflush(stdout);
+      times.push_back(t.seconds);
+      if (k + 1 == runs) kept = std::move(t.sample);
+    }
+    std::sort(times.begin(), times.end());
+    return times[times.size() / 2];
+  };
+  Sample s10, s80, s320;
+  const double t10 = median_build(10000, 3, s10);
+  print_report("10k", s10.report);
+  const double t80 = median_build(80000, 3, s80);
+  print_report("80k delaunay", s80.report);
+  const double memory80 = peak_memory_mb();
+  std::printf("  peak memory after the 80k builds: %.0f MB\n", memory80);
+  Sample contacts = s80;
+  bond_contacts(contacts, kContactTolerance);
+  compute_report(contacts);
+  print_report("80k contacts", contacts.report);
+  const double t320 = median_build(320000, 1, s320);
+  print_report("320k", s320.report);
+  std::printf("  peak memory after the 320k build: %.0f MB\n", peak_memory_mb());
+
+  std::printf("criteria (80k): volume fraction 0.63 +- 0.01: %s; mean overlap < 0.5 %% r: %s; "
+              "build < 30 s: %s\n",
+              std::abs(s80.report.volume_fraction - 0.63) <= 0.01 ? "yes" : "NO",
+              s80.report.mean_overlap < 0.005 * s80.report.radius_mean ? "yes" : "NO",
+              t80 < 30.0 ? "yes" : "NO");
+  std::printf("figure sample_10k_s = %.2f s\n", t10);
+  std::printf("figure sample_80k_s = %.2f s\n", t80);
+  std::printf("figure sample_320k_s = %.2f s\n", t320);
+  std::printf("figure sample_80k_peak_memory = %.0f MB\n", memory80);
+  std::printf("figure cardinal_delaunay = %.3f\n", s80.report.cardinal_mean);
+  std::printf("figure cardinal_contacts = %.3f\n", contacts.report.cardinal_mean);
+  std::printf("figure volume_fraction = %.4f\n", s80.report.volume_fraction);
+  std::printf("figure fabric_deviator = %.4f\n", s80.report.fabric_deviator);
+  std::fflush(stdout);
+  CHECK(s80.report.elements == 80000);
+}
