@@ -1,6 +1,7 @@
 #include "core/measure/observers.hpp"
 
 #include "core/scene/boundary.hpp"
+#include "core/scene/indenter.hpp"
 #include "core/state/error.hpp"
 
 namespace granosim {
@@ -62,6 +63,20 @@ std::vector<Column> make_columns(const std::vector<std::string>& names, const Si
       cols.push_back({"critical_elements", [](const Simulation& s) {
                         return static_cast<double>(critical_element_count(s));
                       }});
+    } else if (name == "indenter") {
+      // DESIGN.md 3.5 measurements of the latest force evaluation (core/scene/indenter.hpp).
+      const auto* ind = sim.find_stage<IndenterStage>();
+      if (!ind) throw UserError("output.curves: 'indenter' needs indenter.enabled: true");
+      using M = IndenterMeasures;
+      const std::pair<const char*, double (*)(const M&)> fields[] = {
+          {"travel_m", [](const M& m) { return m.travel; }},
+          {"force_N", [](const M& m) { return m.force; }},
+          {"contacts", [](const M& m) { return static_cast<double>(m.contacts); }},
+          {"contact_radius_over_m", [](const M& m) { return m.contact_radius_over; }},
+          {"contact_radius_under_m", [](const M& m) { return m.contact_radius_under; }},
+          {"hertz_radius_m", [](const M& m) { return m.hertz_radius; }}};
+      for (const auto& [col, get] : fields)
+        cols.push_back({col, [ind, get](const Simulation&) { return get(ind->measures()); }});
     } else if (name.rfind("group_force:", 0) == 0) {
       const std::string g = name.substr(12);
       const Group* grp = &group_or_throw(sim, g);

@@ -1,0 +1,454 @@
+// Indenter tests (DESIGN.md 3.5; paper section 6): the Hertz law against its closed form,
+// contact symmetry, neighbour list and stop rules of the IndenterStage, the indentation
+// measures (contact-radius band, critical loads, cone geometry) on synthetic data, and a
+// bonded block indented through the whole time loop (P ∝ δ^{3/2}).
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "core/measure/indentation.hpp"
+#include "core/measure/observers.hpp"
+#include "core/model/hertz.hpp"
+#include "core/scene/boundary.hpp"
+#include "core/scene/indenter.hpp"
+#include "core/state/error.hpp"
+#include "support.hpp"
+
+using namespace granosim;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+IndenterStage& add_indenter(Simulation& sim) {
+  sim.config.indenter.enabled = true;
+  return *static_cast<IndenterStage*>(
+      sim.add_stage(std::make_unique<IndenterStage>(sim, sim.config.indenter)));
+}
+
+// Put the indenter at travel `travel` (time = travel / v) and evaluate all forces there.
+void indent_to(Simulation& sim, double travel) {
+  sim.time = travel / sim.config.indenter.velocity;
+  for (auto& s : sim.stages) s->prescribe(sim);
+  sim.compute_forces();
+}
+
+// Contacts found by a full scan of the elements (reference for the neighbour list).
+std::int64_t brute_force_contacts(const Simulation& sim, const IndenterStage& ind) {
+  std::int64_t n = 0;
+  for (std::size_t j = 0; j < sim.el.size(); ++j)
+    n += (sim.el.position[j] - ind.centre()).norm() < ind.spec().radius + sim.el.radius[j];
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("hertz: force law and effective constants match eq. 5-7", "[indenter]") {
+  const double Ei = 1054e9, nui = 0.1, Ej = 72.5e9, nuj = 0.17;
+  const double e_star = hertz_effective_modulus(Ei, nui, Ej, nuj);
+  CHECK(e_star == Approx(1.0 / ((1 - nui * nui) / Ei + (1 - nuj * nuj) / Ej)).epsilon(1e-15));
+  const double Ri = 10e-6, rj = 0.4e-6;
+  const double r_star = hertz_effective_radius(Ri, rj);
+  CHECK(1.0 / r_star == Approx(1.0 / Ri + 1.0 / rj).epsilon(1e-14));
+
+  const Vec3 ci(1e-6, 30e-6, -2e-6);
+  const Vec3 dir = Vec3(0.3, -1.0, 0.2).normalized();
+  for (double h : {1e-10, 3e-9, 5e-8}) {
+    const Vec3 cj = ci + (Ri + rj - h) * dir;
+    const HertzContact c = hertz_contact(ci, Ri, cj, rj, e_star, r_star);
+    const double f = 4.0 / 3.0 * e_star * std::sqrt(r_star * h * h * h);
+    CHECK(c.overlap == Approx(h).epsilon(1e-6));
+    CHECK(c.force_on_element.norm() == Approx(f).epsilon(1e-5));
+    // Along the centre line, pushing the element away from the indenter.
+    CHECK((c.force_on_element.normalized() - dir).norm() < 1e-12);
+  }
+  // Apart: no force.
+  for (double gap : {1e-12, 1e-9}) {
+    const HertzContact c = hertz_contact(ci, Ri, ci + (Ri + rj + gap) * dir, rj, e_star, r_star);
+    CHECK(c.force_on_element.isZero());
+    CHECK(c.overlap <= 0.0);
+  }
+  // Sphere on flat: a² = R δ when P = 4/3 E* √R δ^{3/2} (DESIGN.md 3.5).
+  const double delta = 2e-7;
+  const double P = hertz_load(e_star, Ri, delta);
+  CHECK(P == Approx(4.0 / 3.0 * e_star * std::sqrt(Ri) * std::pow(delta, 1.5)));
+  CHECK(hertz_contact_radius(P, Ri, e_star) == Approx(std::sqrt(Ri * delta)).epsilon(1e-12));
+  CHECK(hertz_contact_radius(0.0, Ri, e_star) == 0.0);
+}
+
+TEST_CASE("indenter: contact on a symmetric lattice face is central and matches Hertz",
+          "[indenter]") {
+  const double a = 1e-6;
+  const int n = 9;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 0.5;
+  Simulation sim = test::make_sim(test::cubic_sample(n, a), c);
+  IndenterStage& ind = add_indenter(sim);
+  // Start: above the centre of the top face, touching it.
+  CHECK(ind.start().x() == Approx(4 * a));
+  CHECK(ind.start().z() == Approx(4 * a));
+  CHECK(ind.start().y() == Approx((n - 1) * a + 0.5 * a + c.indenter.radius));
+  CHECK(ind.top_y() == Approx(8.5 * a));
+
+  indent_to(sim, 0.3 * a);
+  const IndenterMeasures& m = ind.measures();
+  CHECK(m.travel == Approx(0.3 * a));
+  // Overlapping: the centre element, its 4 edge and 4 diagonal neighbours (ρ = 2a is clear).
+  CHECK(m.contacts == 9);
+  CHECK(m.contacts == brute_force_contacts(sim, ind));
+  // Reference sums by a full scan with the pure law.
+  double P = 0.0;
+  for (std::size_t j = 0; j < sim.el.size(); ++j) {
+    const HertzContact h = hertz_contact(
+        ind.centre(), c.indenter.radius, sim.el.position[j], sim.el.radius[j],
+        ind.effective_modulus(), hertz_effective_radius(c.indenter.radius, sim.el.radius[j]));
+    P -= h.force_on_element.y();
+  }
+  CHECK(m.force > 0.0);
+  CHECK(m.force == Approx(P).epsilon(1e-12));
+  CHECK(-m.force_on_sample.y() == Approx(m.force).epsilon(1e-15));
+  // Net lateral force zero to round-off relative to P.
+  CHECK(std::abs(m.force_on_sample.x()) < 1e-12 * m.force);
+  CHECK(std::abs(m.force_on_sample.z()) < 1e-12 * m.force);
+  // Contact radius estimates: diagonal neighbours at ρ = √2 a, all radii a/2.
+  CHECK(m.contact_radius_over == Approx(std::sqrt(2.0) * a + 0.5 * a).epsilon(1e-12));
+  CHECK(m.contact_radius_under == Approx(std::sqrt(2.0) * a).epsilon(1e-12));
+  CHECK(m.hertz_radius ==
+        Approx(std::cbrt(0.75 * m.force * c.indenter.radius / ind.effective_modulus())));
+  // E* pairs the indenter with the macroscopic material, not the beams.
+  CHECK(ind.effective_modulus() ==
+        Approx(hertz_effective_modulus(c.indenter.young_modulus, c.indenter.poisson_ratio,
+                                       c.material.young_modulus, c.material.poisson_ratio)));
+  // The contact force is central: no torque on any element from the indenter (the beams
+  // are unloaded, so all torques are zero).
+  for (const Vec3& t : sim.el.torque) CHECK(t.isZero());
+  // The neighbour list holds the vicinity only, in increasing index order.
+  CHECK(ind.candidates().size() < sim.el.size() / 4);
+  CHECK(std::is_sorted(ind.candidates().begin(), ind.candidates().end()));
+}
+
+TEST_CASE("indenter: neighbour list is rebuilt as the indenter moves", "[indenter]") {
+  const double a = 1e-6;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 3e-6;
+  Simulation sim = test::make_sim(test::cubic_sample(8, a), c);
+  IndenterStage& ind = add_indenter(sim);
+  std::int64_t rebuilds = 0;
+  // Move the indenter through the (frozen) block in small steps: the list must always give
+  // the brute-force contact set and be rebuilt about every margin/2 of travel.
+  for (double t = 0.0; t <= 6.0 * a; t += 0.05 * a) {
+    indent_to(sim, t);
+    REQUIRE(ind.measures().contacts == brute_force_contacts(sim, ind));
+    rebuilds = ind.rebuilds();
+  }
+  CHECK(ind.margin() == Approx(2.0 * 0.5 * a));
+  CHECK(rebuilds >= 6.0 * a / (0.5 * ind.margin()) - 1);
+  CHECK(rebuilds <= 6.0 * a / (0.5 * ind.margin()) + 2);
+  // An element moved by more than margin/2 (not the indenter) also triggers a rebuild.
+  const std::int64_t before = ind.rebuilds();
+  sim.el.position[0] += Vec3(0.0, 0.6 * ind.margin(), 0.0);
+  sim.compute_forces();
+  CHECK(ind.rebuilds() == before + 1);
+}
+
+TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter]") {
+  const double a = 1e-6;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 1.0;
+  c.stop.max_travel = 0.4 * a;
+  c.stop.ruin_fraction = 0.5;
+  Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+  IndenterStage& ind = add_indenter(sim);
+  std::string reason;
+  indent_to(sim, 0.2 * a);
+  CHECK_FALSE(ind.wants_stop(sim, reason));
+  CHECK_FALSE(ind.cracked());
+  const double p02 = ind.measures().force;
+  // An element becomes critical on this step: cracking starts at this load.
+  sim.step = 10;
+  indent_to(sim, 0.3 * a);
+  sim.critical_step[3] = sim.step;
+  CHECK_FALSE(ind.wants_stop(sim, reason));
+  REQUIRE(ind.cracked());
+  CHECK(ind.crack_start().step == 10);
+  CHECK(ind.crack_start().force == Approx(ind.measures().force));
+  const double p03 = ind.measures().force;
+  CHECK(ind.peak().force == Approx(p03));
+  // Unloading (the indenter taken back) below half the peak: ruin.
+  sim.step = 11;
+  indent_to(sim, 0.05 * a);
+  CHECK(ind.measures().force < 0.5 * p03);
+  CHECK(ind.wants_stop(sim, reason));
+  CHECK(reason == "ruin");
+  CHECK(ind.peak_after_crack().force == Approx(p03));
+  CHECK(p02 < p03);
+  // Travel limit.
+  sim.step = 12;
+  indent_to(sim, 0.41 * a);
+  reason.clear();
+  CHECK(ind.wants_stop(sim, reason));
+  CHECK(reason == "max_travel");
+  // Summary figures: P_f^min and P_f^max from the per-step bookkeeping.
+  const auto figs = indentation_figures(sim, IndentationLog{});
+  auto fig = [&](const std::string& k) {
+    for (const auto& f : figs)
+      if (f.key == k) return f.value;
+    FAIL("no figure " << k);
+    return 0.0;
+  };
+  CHECK(fig("critical_load_start_N") == Approx(p03));
+  CHECK(fig("critical_load_start_step") == 10);
+  // The load rose again after the ruin check (travel 0.41a): P_f^max is that larger load.
+  const double p041 = ind.measures().force;
+  CHECK(p041 > p03);
+  CHECK(fig("critical_load_end_N") == Approx(p041));
+  CHECK(fig("critical_load_end_step") == 12);
+  CHECK(fig("peak_force_N") == Approx(p041));
+  CHECK(fig("cone_at_end.critical_elements") == 1);
+  CHECK(std::isnan(fig("cone_at_end.angle_deg")));
+}
+
+TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(test::cubic_sample(3, 1e-6), c);
+  CHECK_THROWS_AS(make_columns({"indenter"}, sim), UserError);
+  add_indenter(sim);
+  indent_to(sim, 0.02e-6);  // the centre element only (its neighbours lie 0.05 um lower)
+  const auto cols = make_columns({"indenter"}, sim);
+  REQUIRE(cols.size() == 6);
+  const char* names[] = {
+      "travel_m",      "force_N", "contacts", "contact_radius_over_m", "contact_radius_under_m",
+      "hertz_radius_m"};
+  for (std::size_t k = 0; k < 6; ++k) CHECK(cols[k].name == names[k]);
+  const auto& m = sim.find_stage<IndenterStage>()->measures();
+  CHECK(cols[0].value(sim) == m.travel);
+  CHECK(cols[1].value(sim) == m.force);
+  CHECK(cols[2].value(sim) == 1.0);
+  CHECK(cols[5].value(sim) == m.hertz_radius);
+}
+
+TEST_CASE("indentation: contact-radius band share and critical loads on curves", "[indenter]") {
+  // Rows: no contact, 3 inside the band, 1 outside, then cracking (ignored).
+  const std::vector<double> contacts{0, 1, 3, 7, 7, 9, 9};
+  const std::vector<double> under{0, 0.1, 0.2, 0.5, 0.6, 0.7, 0.1};
+  const std::vector<double> over{0, 0.5, 0.6, 0.9, 0.7, 1.1, 0.2};
+  const std::vector<double> hertz{0, 0.3, 0.4, 0.6, 0.8, 0.9, 0.9};
+  const std::vector<double> critical{0, 0, 0, 0, 0, 2, 5};
+  const ContactRadiusAgreement a = contact_radius_agreement(contacts, under, over, hertz, critical);
+  CHECK(a.rows == 4);
+  CHECK(a.inside == 3);
+  CHECK(a.share == Approx(0.75));
+
+  // Fig. 15 shape: loading, cone (slow growth, load rising), ruin (fast growth, load falling).
+  std::vector<double> step, force, crit;
+  for (int i = 0; i <= 100; ++i) {
+    step.push_back(100.0 * i);
+    double p, n;
+    if (i < 40) {
+      p = 0.1 * i / 40.0, n = 0;
+    } else if (i <= 70) {
+      p = 0.1 + 0.2 * (i - 40) / 30.0 + 0.004 * ((i % 3) - 1), n = (i - 39);
+    } else {
+      p = 0.3 * std::max(0.0, 1.0 - (i - 70) / 15.0), n = 31 + 40.0 * (i - 70);
+    }
+    force.push_back(p);
+    crit.push_back(n);
+  }
+  const CriticalLoads cl = critical_loads(step, force, crit);
+  REQUIRE(cl.cracked);
+  CHECK(cl.min_step == 4000);
+  CHECK(cl.min_force == Approx(0.1));
+  CHECK(cl.max_step == 7000);
+  CHECK(cl.max_force == Approx(0.3 + 0.004 * ((70 % 3) - 1)));
+  CHECK(cl.ended);
+  CHECK(cl.growth_ratio > 10.0);
+  // Stopped inside the cone zone: P_f^max is the last load and the zone has not ended.
+  const std::vector<double> s2(step.begin(), step.begin() + 60);
+  const std::vector<double> f2(force.begin(), force.begin() + 60);
+  const std::vector<double> c2(crit.begin(), crit.begin() + 60);
+  const CriticalLoads open = critical_loads(s2, f2, c2);
+  CHECK_FALSE(open.ended);
+  CHECK(open.max_row >= 57);
+  // Never cracked.
+  const CriticalLoads none = critical_loads({0, 1}, {0.1, 0.2}, {0, 0});
+  CHECK_FALSE(none.cracked);
+  CHECK(std::isnan(none.max_force));
+}
+
+namespace {
+
+// Points on a Hertzian cone (paper Fig. 11): flank from the surface ring of diameter d down
+// to length l along the flank at `angle` to the surface, about the vertical axis through
+// `axis`; per sector 40 flank positions including both ends, plus `noise` (normal, per
+// coordinate) and a share of outliers scattered over the cone's box and the contact zone.
+std::vector<Vec3> cone_points(const Vec3& axis, double top_y, double angle_deg, double d, double l,
+                              double noise, double outlier_share, int sectors, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const double ang = angle_deg * kPi / 180.0;
+  std::vector<Vec3> pts;
+  const int per = 40;
+  for (int k = 0; k < sectors; ++k)
+    for (int i = 0; i < per; ++i) {
+      const double s = l * i / (per - 1);
+      const double phi = -kPi + 2.0 * kPi * (k + 0.05 + 0.9 * u(rng)) / sectors;
+      const double rho = 0.5 * d + s * std::cos(ang);
+      const double depth = s * std::sin(ang);
+      Vec3 p(axis.x() + rho * std::cos(phi), top_y - depth, axis.z() + rho * std::sin(phi));
+      if (noise > 0) p += noise * Vec3(g(rng), g(rng), g(rng));
+      pts.push_back(p);
+    }
+  const auto n_out = static_cast<int>(outlier_share * static_cast<double>(pts.size()));
+  for (int i = 0; i < n_out; ++i) {
+    const double phi = 2.0 * kPi * u(rng);
+    const double rho = 0.5 * d + u(rng) * l * std::cos(ang);
+    const double depth = u(rng) * l * std::sin(ang);
+    pts.emplace_back(axis.x() + rho * std::cos(phi), top_y - depth, axis.z() + rho * std::sin(phi));
+  }
+  // Critical elements in the contact zone (left out by the measure).
+  for (int i = 0; i < 30; ++i) {
+    const double phi = 2.0 * kPi * u(rng);
+    const double rho = 2.5e-6 * u(rng);
+    pts.emplace_back(axis.x() + rho * std::cos(phi), top_y - 3e-6 * u(rng),
+                     axis.z() + rho * std::sin(phi));
+  }
+  return pts;
+}
+
+}  // namespace
+
+TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]") {
+  const Vec3 axis(20e-6, 0.0, 20e-6);
+  const double top = 20e-6, d = 13.5e-6, l = 8e-6, r = 0.25e-6;
+  SECTION("exact points") {
+    const auto pts = cone_points(axis, top, 30.0, d, l, 0.0, 0.0, 8, 1);
+    const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
+    CHECK(g.sectors_used == 8);
+    CHECK(g.points_used == 8 * 40);
+    CHECK(g.inliers == 8 * 40);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+    CHECK(g.angle_spread_deg < 1e-7);
+    CHECK(g.length == Approx(l).epsilon(1e-9));
+    CHECK(g.surface_diameter == Approx(d).epsilon(1e-9));
+  }
+  SECTION("noise and 15 % outliers") {
+    for (double angle : {30.0, 22.0, 40.0}) {
+      const auto pts = cone_points(axis, top, angle, d, l, 0.02e-6, 0.15, 8, 7);
+      const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
+      INFO("angle " << angle << ": measured " << g.angle_deg << " +- " << g.angle_spread_deg
+                    << " deg, length " << g.length << ", diameter " << g.surface_diameter
+                    << ", inliers " << g.inliers << " of " << g.points_used);
+      CHECK(g.sectors_used == 8);
+      CHECK(g.angle_deg == Approx(angle).margin(0.3));
+      CHECK(g.angle_spread_deg < 0.5);
+      CHECK(g.length == Approx(l).epsilon(0.02));
+      CHECK(g.surface_diameter == Approx(d).epsilon(0.01));
+      CHECK(g.inliers >= 8 * 40 * 95 / 100);
+    }
+  }
+  SECTION("too few points") {
+    const ConeGeometry g = measure_cone({Vec3(1e-6, 0, 0)}, Vec3::Zero(), 0.0, 0.0, r, 8);
+    CHECK(g.sectors_used == 0);
+    CHECK(std::isnan(g.angle_deg));
+  }
+}
+
+TEST_CASE("indenter: bonded hcp block under the indenter follows P ~ delta^(3/2)", "[indenter]") {
+  // A bonded hcp block with its bottom face held in y, indented slowly with local damping
+  // through the whole time loop (Simulation::run with BoundaryStage + IndenterStage).
+  // The block's beams are soft (E_mu = 0.7 GPa) against the indenter-element contact
+  // (E* ~ 68 GPa): the approach is then that of the block, not of the element overlaps, and
+  // continuum Hertz predicts P ∝ δ^{3/2} once a few elements touch.
+  SampleSpec spec;
+  spec.source = SampleSource::lattice;
+  spec.lattice = LatticeKind::hcp;
+  spec.shape.kind = ShapeKind::box;
+  spec.shape.size = Vec3(16e-6, 14e-6, 16e-6);
+  spec.spacing = 1e-6;
+  spec.bonding = BondingKind::cutoff;
+  spec.bond_cutoff = 1.05;
+  const Sample sample = build_sample(spec);
+  RunConfig c = test::basic_config(0.7e9, 0.5);
+  c.integrator.damping = DampingKind::local;
+  c.integrator.alpha = 0.6;
+  c.integrator.safety = 0.2;
+  c.indenter.enabled = true;
+  c.indenter.radius = 30e-6;
+  c.indenter.velocity = 0.25;
+  c.stop.max_travel = 0.3e-6;
+  c.stop.max_steps = 1000000;
+  c.output.curve_every = 20;
+  GroupSpec bottom;
+  bottom.name = "bottom";
+  bottom.region.kind = RegionKind::face;
+  bottom.region.face_axis = 1;
+  bottom.region.face_side = -1;
+  bottom.region.thickness = 0.6e-6;  // the bottom layer
+  bottom.fix_translation = {false, true, false};
+  c.groups = {bottom};
+  Simulation sim = test::make_sim(sample, c);
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  auto& ind =
+      *static_cast<IndenterStage*>(sim.add_stage(std::make_unique<IndenterStage>(sim, c.indenter)));
+  const auto cols = make_columns({"step", "indenter"}, sim);
+  std::vector<std::vector<double>> rows;
+  IndentationLog log;
+  sim.on_output = [&](const Simulation& s) {
+    std::vector<double> row;
+    for (const auto& col : cols) row.push_back(col.value(s));
+    rows.push_back(row);
+    log.record(s);
+  };
+  const RunResult res = sim.run();
+  INFO(sim.el.size() << " elements, " << sim.beams.size() << " beams, " << res.steps
+                     << " steps, dt " << sim.dt << " s, " << res.wall_seconds << " s wall");
+  // (Measured here: about 4300 elements, 23600 beams, 1650 steps; exponent 1.48, reaction
+  // within 3 % of P. A thinner block stiffens as the contact grows: 1.56 at 10 um, 1.67 at
+  // 6 um thickness, the finite-thickness effect of Hertz on a layer.)
+  CHECK(res.stop_reason == "max_travel");
+  CHECK(log.curve().step.size() == rows.size());
+  for (const auto& row : rows)
+    for (double v : row) REQUIRE(std::isfinite(v));
+  const IndenterMeasures& m = ind.measures();
+  CHECK(m.travel >= c.stop.max_travel);
+  CHECK(m.force > 0.0);
+  CHECK(m.contacts >= 20);
+  CHECK(m.contacts == brute_force_contacts(sim, ind));
+  CHECK(std::abs(m.force_on_sample.x()) < 0.02 * m.force);
+  CHECK(std::abs(m.force_on_sample.z()) < 0.02 * m.force);
+  // The bottom face carries the load (quasi-static: reaction ≈ P).
+  const Group* g = sim.find_stage<BoundaryStage>()->find("bottom");
+  double reaction = 0.0;
+  for (Index i : g->members) reaction += sim.el.force[static_cast<std::size_t>(i)].y();
+  INFO("reaction " << reaction << " N, P " << m.force << " N");
+  CHECK(-reaction == Approx(m.force).epsilon(0.1));
+
+  // Exponent of P(δ) by least squares in log-log, from 7 contacts on.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, n = 0;
+  for (const auto& row : rows) {
+    const double delta = row[1], P = row[2], contacts = row[3];
+    if (contacts < 7 || !(P > 0)) continue;
+    const double x = std::log(delta), y = std::log(P);
+    sx += x, sy += y, sxx += x * x, sxy += x * y, n += 1;
+  }
+  REQUIRE(n >= 10);
+  const double exponent = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  const double prefactor = std::exp((sy - exponent * sx) / n);
+  // Effective modulus of the block from P = 4/3 E* √R δ^{3/2} (diagnostic only).
+  INFO("exponent " << exponent << " over " << n << " rows; block E* about "
+                   << 0.75 * prefactor / std::sqrt(c.indenter.radius) << " Pa");
+  CHECK(exponent == Approx(1.5).margin(0.15));
+
+  // No crack in this elastic run: the figures say so.
+  const auto figs = indentation_figures(sim, log);
+  REQUIRE(!figs.empty());
+  for (const auto& f : figs) {
+    if (f.key == "peak_force_N") CHECK(f.value == Approx(ind.peak().force));
+    if (f.key == "critical_load_start_N") CHECK(std::isnan(f.value));
+    if (f.key == "hertz_band_rows") CHECK(f.value > 10);
+  }
+}
