@@ -161,14 +161,14 @@ TEST_CASE("list sample keeps given beams and checks them", "[sample]") {
   CHECK(s.report.volume_fraction == 0.0);  // no shape given
 
   spec.list_beams = {{0, 1}, {1, 0}};
-  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_beams"));
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.beams"));
   spec.list_beams = {{0, 3}};
-  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_beams"));
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.beams"));
   spec.list_beams = {};
   spec.list_radii = {1e-6, 1e-6};
-  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_radii"));
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.elements"));
   spec.list_radii = {1e-6, -1e-6, 1e-6};
-  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list_radii"));
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.elements"));
 }
 
 TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {

@@ -103,27 +103,27 @@ Sample build_list(const SampleSpec& spec) {
   const std::size_t n = spec.list_positions.size();
   std::ostringstream os;
   os.precision(6);
-  if (n == 0) throw UserError("sample.list_positions: a list sample needs at least one element");
+  if (n == 0) throw UserError("sample.list.elements: a list sample needs at least one element");
   if (spec.list_radii.size() != n) {
-    os << "sample.list_radii: " << spec.list_radii.size() << " radii given for " << n
+    os << "sample.list.elements: " << spec.list_radii.size() << " radii given for " << n
        << " positions";
     throw UserError(os.str());
   }
   if (n > static_cast<std::size_t>(2e8))
-    throw UserError("sample.list_positions: more than 2e8 elements are not supported");
+    throw UserError("sample.list.elements: more than 2e8 elements are not supported");
   // The shape only serves the report (volume fraction, surface elements) and the groups;
   // it may be left out (all zero) for a list sample.
   const bool has_shape = spec.shape.kind == ShapeKind::cylinder || !spec.shape.size.isZero();
   if (has_shape) validate_shape(spec.shape);
   for (std::size_t i = 0; i < n; ++i) {
     if (!spec.list_positions[i].allFinite()) {
-      os << "sample.list_positions: element " << i << " has a non-finite position "
+      os << "sample.list.elements: element " << i << " has a non-finite position "
          << detail::format_vec(spec.list_positions[i]);
       throw UserError(os.str());
     }
     const double ri = spec.list_radii[i];
     if (!(ri > 0.0) || !std::isfinite(ri)) {
-      os << "sample.list_radii: element " << i << " radius must be positive, found " << ri;
+      os << "sample.list.elements: element " << i << " radius must be positive, found " << ri;
       throw UserError(os.str());
     }
   }
@@ -135,7 +135,7 @@ Sample build_list(const SampleSpec& spec) {
     auto [i, j] = spec.list_beams[b];
     if (i < 0 || j < 0 || static_cast<std::size_t>(i) >= n || static_cast<std::size_t>(j) >= n ||
         i == j) {
-      os << "sample.list_beams: beam " << b << " joins elements " << i << " and " << j
+      os << "sample.list.beams: beam " << b << " joins elements " << i << " and " << j
          << "; ends must be two distinct indices in [0, " << n << ")";
       throw UserError(os.str());
     }
@@ -145,7 +145,7 @@ Sample build_list(const SampleSpec& spec) {
   std::sort(s.bonds.begin(), s.bonds.end());
   const auto dup = std::adjacent_find(s.bonds.begin(), s.bonds.end());
   if (dup != s.bonds.end()) {
-    os << "sample.list_beams: elements " << (*dup)[0] << " and " << (*dup)[1]
+    os << "sample.list.beams: elements " << (*dup)[0] << " and " << (*dup)[1]
        << " are joined by more than one beam";
     throw UserError(os.str());
   }

@@ -485,8 +485,8 @@ Sample build_random(const SampleSpec& spec) {
   for (double& r : r0) r *= fit;
 
   // Random insertion at a low volume fraction.
-  constexpr double kStartFraction = 0.3;
-  const double start = std::cbrt(kStartFraction / phi);
+  const double start_fraction = std::min(0.3, phi);
+  const double start = std::cbrt(start_fraction / phi);
   std::vector<Vec3> x(n);
   for (std::size_t i = 0; i < n; ++i) x[i] = random_point(box, start * r0[i], gen);
   {
@@ -504,7 +504,9 @@ Sample build_random(const SampleSpec& spec) {
   // shrink as jamming (≈ 0.64–0.66 in the bulk) nears.
   constexpr double kStageMean = 0.002, kStageMax = 0.02;  // units of r̄
   constexpr int kStageIterations = 400;
-  for (double stage = kStartFraction; stage < phi;
+  // The last 0.015 before the target is left to the final, volume-controlled relaxation.
+  constexpr double kStageGap = 0.015;
+  for (double stage = start_fraction; stage < phi - kStageGap;
        stage += std::max(0.002, 0.3 * (kMaxRandomFraction - stage))) {
     packer.set_scale(std::cbrt(stage / phi));
     packer.relax(kStageMean, kStageMax, kStageIterations);
