@@ -267,10 +267,11 @@ void check_packing(const Sample& s, std::int64_t elements, double max_mean_overl
 
 }  // namespace
 
-// Flat faces keep the spheres next to them from packing as densely as in the bulk: a sample
-// of ~3000 elements jams near 0.61 (the deficit scales with N^(-1/3)), so at 0.63 − 0.01 its
-// mean overlap stays near 1.3 % of r̄. The 0.5 % goal is checked where it is reachable: at a
-// lower target for 3000 elements, and at 0.63 ± 0.01 for 10 000 and more (bench_sample).
+// Flat faces keep the spheres next to them from packing as densely as in the bulk: a cube of
+// ~3000 elements jams near 0.61 (the deficit scales with N^(-1/3)), so at 0.63 − 0.01 its
+// mean overlap stays near 1.2 % of r̄. The 0.5 % goal is checked where it is reachable: at a
+// lower target for 3000 elements, and at 0.63 ± 0.01 for 10 000 (below) and more
+// (scripts/bench_sample).
 TEST_CASE("random packing of a box reaches the volume fraction, inside the shape", "[sample]") {
   check_packing(random_box(), 3000, 0.02);
 }
@@ -299,7 +300,7 @@ TEST_CASE("random packing of 10 000 elements: fraction, overlap, cardinal, isotr
   const SampleReport& r = s.report;
   CHECK(r.elements == 10000);
   CHECK(r.volume_fraction == Approx(0.63).margin(0.01));
-  CHECK(r.mean_overlap < 0.007 * r.radius_mean);
+  CHECK(r.mean_overlap < 0.005 * r.radius_mean);
   CHECK(all_inside(s, 1e-9));
   // Delaunay: ≈ 13 beams per element counted at both ends (paper section 3).
   CHECK(r.cardinal_mean > 11.5);

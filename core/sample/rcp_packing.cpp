@@ -94,12 +94,12 @@ class Packer {
     constexpr double dt_max = 0.25, f_inc = 1.1, f_dec = 0.5, alpha0 = 0.2, f_alpha = 0.99;
     constexpr int n_delay = 5;
     // Stall test: every kCheck iterations the mean overlap must drop by kStall (relative).
-    constexpr int kCheck = 100;
-    constexpr double kStall = 0.05;
+    constexpr int kCheck = 200;
+    constexpr double kStall = 0.03;
     // Volume control (min_scale > 0): after kSettle iterations, every kAdjust iterations the
     // radii shrink by kGain × the mean overlap in excess of kAim × mean_tol (units of r̄).
     constexpr int kSettle = 100, kAdjust = 50;
-    constexpr double kGain = 0.2, kAim = 0.8;
+    constexpr double kGain = 0.05, kAim = 0.8;
     double dt = 0.05, alpha = alpha0;
     int positive = 0;
     std::fill(v_.begin(), v_.end(), Vec4::Zero());
@@ -110,7 +110,7 @@ class Packer {
     for (; it < max_iter; ++it) {
       if (s.mean_overlap() < mean_tol && s.max_overlap < max_tol) break;
       if (s.ff < 1e-24 * n) break;  // converged with residual overlaps
-      if (scale_ > min_scale) {
+      if (min_scale > 0.0 && scale_ > min_scale) {
         if (it >= kSettle && it % kAdjust == 0) {
           const double excess = s.mean_overlap() - kAim * mean_tol;
           if (excess > 0.0) set_scale(std::max(min_scale, scale_ * (1.0 - kGain * excess)));
