@@ -1,0 +1,201 @@
+// Elastic tensile test and calibration (DESIGN.md 3.6 and 4, paper sections 2.2-3):
+// exact E_μ scaling, relaxation against slow continuous loading, the calibrated silica
+// parameters on a CI-sized sample, and the calibrate/run input errors.
+// The samples are random close packed Delaunay cylinders built in-process from the CI deck
+// decks/tensile_elastic.yaml (radius 10 um, length 40 um, the calibration's cylinder).
+#include <omp.h>
+#include <yaml-cpp/yaml.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/sample/sample.hpp"
+#include "core/scene/mechanical_test.hpp"
+#include "io/deck.hpp"
+
+namespace fs = std::filesystem;
+using namespace granosim;
+
+namespace {
+
+const std::string kSource = GRANOSIM_SOURCE_DIR;
+const std::string kBinary = GRANOSIM_BINARY;
+const std::string kDeck = kSource + "/decks/tensile_elastic.yaml";
+
+RunConfig deck_config(const std::vector<std::string>& overrides = {}) {
+  return load_deck(kDeck, overrides).config;
+}
+
+// The file's budget is for one core: run the simulations on one thread, restore after.
+struct OneThread {
+  int saved = omp_get_max_threads();
+  OneThread() { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved); }
+};
+
+// One small cylinder shared by the scaling and loading tests (built once).
+const Sample& small_sample() {
+  static const Sample s =
+      build_sample(deck_config({"sample.elements=1500", "sample.seed=21"}).sample);
+  return s;
+}
+
+// Calibrated micro parameters: decks/materials/silica.yaml when the calibration has written
+// it, else values close to it (a first 10 000-element calibration gave 95.9 GPa and 0.69).
+struct Micro {
+  double young_modulus = 95.9e9;  // Pa
+  double radius_ratio = 0.69;
+  std::string source = "provisional values (decks/materials/silica.yaml not written yet)";
+  bool from_file = false;
+};
+
+Micro calibrated_micro() {
+  Micro m;
+  const std::string path = kSource + "/decks/materials/silica.yaml";
+  if (fs::exists(path)) {
+    const YAML::Node y = YAML::LoadFile(path);
+    m.young_modulus = y["beam"]["young_modulus"].as<double>();
+    m.radius_ratio = y["beam"]["radius_ratio"].as<double>();
+    m.source = path;
+    m.from_file = true;
+  }
+  return m;
+}
+
+struct Cli {
+  int code;
+  std::string output;
+};
+
+Cli run_cli(const std::string& args) {
+  const std::string cmd = kBinary + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("granosim_test_tensile_" + name);
+  fs::remove_all(d);
+  return d.string();
+}
+
+}  // namespace
+
+TEST_CASE("tensile: E_M scales exactly with E_mu, nu_M does not move", "[tensile]") {
+  const OneThread one_thread;
+  // Every beam stiffness is proportional to E_μ and the automatic time step scales as
+  // 1/sqrt(E_μ), so the relaxation visits the same states in scaled time (DESIGN.md 4, step 2).
+  const Sample& s = small_sample();
+  RunConfig c = deck_config();
+  const double e_mu = c.beam.young_modulus;
+  const TestResult r1 = run_mechanical_test(s, c);
+  c.beam.young_modulus = 2.0 * e_mu;
+  const TestResult r2 = run_mechanical_test(s, c);
+  INFO("E_M " << r1.young_modulus << " and " << r2.young_modulus << " Pa, nu_M " << r1.poisson_ratio
+              << " and " << r2.poisson_ratio);
+  CHECK(r1.unconverged == 0);
+  CHECK(r2.unconverged == 0);
+  CHECK(r1.young_modulus > 0.0);
+  CHECK(r2.young_modulus / r1.young_modulus == Approx(2.0).epsilon(5e-4));
+  CHECK(std::abs(r2.poisson_ratio - r1.poisson_ratio) < 5e-4);
+}
+
+TEST_CASE("tensile: relaxation and slow continuous loading give the same E_M", "[tensile]") {
+  const OneThread one_thread;
+  const Sample& s = small_sample();
+  RunConfig c = deck_config();
+  const TestResult relaxed = run_mechanical_test(s, c);
+
+  // Continuous loading with the same local damping up to the same strain. Quasi-static means
+  // the load takes many elastic wave transits of the sample: with c_L = sqrt(E/ρ) ≈ 5.7 km/s
+  // (72.5 GPa, 2200 kg/m³) one transit of the 40 um length takes t_L ≈ 7 ns, and the strain
+  // rate below reaches the strain in kTransits × t_L. E_M is the least-squares slope through
+  // the origin over all records, so the start-up transient (a few t_L under the strong local
+  // damping) biases it by about (transient)/(loading time). Measured on this sample: 20
+  // transits differ from relaxation by 0.16 %, 40 by 0.02 %; 25 keep a margin and the test short.
+  constexpr double kTransits = 25.0;
+  const double wave_speed = std::sqrt(72.5e9 / c.material.density);
+  const double transit = c.sample.shape.length / wave_speed;
+  c.test.method = LoadingMethod::loading;
+  c.test.max_strain = c.test.increment;
+  c.test.strain_rate = c.test.max_strain / (kTransits * transit);
+  c.test.check_interval = 50;
+  const TestResult loaded = run_mechanical_test(s, c);
+  INFO("strain rate " << c.test.strain_rate << " 1/s; E_M relaxation " << relaxed.young_modulus
+                      << " Pa, loading " << loaded.young_modulus << " Pa");
+  CHECK_FALSE(loaded.failed);
+  CHECK(loaded.young_modulus == Approx(relaxed.young_modulus).epsilon(0.01));
+}
+
+TEST_CASE("tensile: calibrated silica parameters give E_M and nu_M on a CI-sized sample",
+          "[tensile]") {
+  const OneThread one_thread;
+  const YAML::Node ref = YAML::LoadFile(kSource + "/../shared/reference/andre2013.yaml");
+  const double target_e = ref["material"]["young_modulus"].as<double>();
+  const double target_nu = ref["material"]["poisson_ratio"].as<double>();
+  const Micro m = calibrated_micro();
+  // The deck's sample: seed 11, not one of the calibration's seeds 1-4.
+  RunConfig c = deck_config();
+  if (m.from_file) {  // the CI deck includes the calibration's fragment
+    CHECK(c.beam.young_modulus == m.young_modulus);
+    CHECK(c.beam.radius_ratio == m.radius_ratio);
+  }
+  c.beam.young_modulus = m.young_modulus;
+  c.beam.radius_ratio = m.radius_ratio;
+  const Sample s = build_sample(c.sample);
+  const TestResult r = run_mechanical_test(s, c);
+  INFO("beam parameters from " << m.source << ": E_mu " << m.young_modulus << " Pa, radius ratio "
+                               << m.radius_ratio << "; " << s.report.elements << " elements: E_M "
+                               << r.young_modulus << " Pa, nu_M " << r.poisson_ratio);
+  CHECK(r.unconverged == 0);
+  CHECK(r.young_modulus == Approx(target_e).epsilon(0.03));
+  CHECK(r.poisson_ratio == Approx(target_nu).epsilon(0.03));
+}
+
+TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 2",
+          "[tensile][cli]") {
+  SECTION("unreachable Poisson ratio target") {
+    const std::string out = scratch("nu");
+    const Cli r = run_cli("calibrate " + kDeck +
+                          " --set sample.elements=1000 --set calibrate.seeds=1"
+                          " --set calibrate.poisson_ratio=0.45"
+                          " --set calibrate.radius_ratio_min=0.6"
+                          " --set calibrate.radius_ratio_max=0.8 --threads 1 --out " +
+                          out);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("calibrate.poisson_ratio"));
+    CHECK_FALSE(fs::exists(fs::path(out) / "material.yaml"));
+  }
+  SECTION("sample too small for transferable parameters") {
+    const std::string out = scratch("small");
+    const Cli r = run_cli("calibrate " + kDeck +
+                          " --set sample.elements=300 --set calibrate.seeds=1 --threads 1"
+                          " --out " +
+                          out);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("sample.elements"));
+  }
+  SECTION("tensile test on a box sample") {
+    const std::string out = scratch("box");
+    const Cli r = run_cli("run " + kDeck +
+                          " --set sample.shape=box --set 'sample.size=[40e-6, 20e-6, 20e-6]'"
+                          " --quiet --out " +
+                          out);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("contradictory"));
+    CHECK_THAT(r.output, Catch::Contains("test.type"));
+    CHECK_FALSE(fs::exists(out));
+  }
+}
