@@ -1,9 +1,8 @@
 // Sample builders (DESIGN.md 3.1): lattices, lists, random close packing, bonding methods
 // and the geometric criteria of the report.
-#include <catch2/catch.hpp>
-
 #include <omp.h>
 
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -181,8 +180,9 @@ TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {
   auto lengths = [](const Sample& t) {
     std::vector<double> l;
     for (const auto& b : t.bonds)
-      l.push_back((t.position[static_cast<std::size_t>(b[0])] -
-                   t.position[static_cast<std::size_t>(b[1])]).norm());
+      l.push_back(
+          (t.position[static_cast<std::size_t>(b[0])] - t.position[static_cast<std::size_t>(b[1])])
+              .norm());
     std::sort(l.begin(), l.end());
     return l;
   };
@@ -280,12 +280,11 @@ TEST_CASE("random packing of a cylinder reaches the volume fraction, inside it",
   check_packing(random_cylinder(), 3000, 0.02);
 }
 
-TEST_CASE("random packing below jamming has overlaps under 0.5 % of the mean radius",
-          "[sample]") {
+TEST_CASE("random packing below jamming has overlaps under 0.5 % of the mean radius", "[sample]") {
   for (ShapeKind kind : {ShapeKind::box, ShapeKind::cylinder}) {
-    SampleSpec spec = random_spec(kind == ShapeKind::box ? box_spec(20e-6, 20e-6, 20e-6)
-                                                         : cylinder_spec(10e-6, 20e-6),
-                                  3000, BondingKind::contacts);
+    SampleSpec spec = random_spec(
+        kind == ShapeKind::box ? box_spec(20e-6, 20e-6, 20e-6) : cylinder_spec(10e-6, 20e-6), 3000,
+        BondingKind::contacts);
     spec.volume_fraction = 0.60;
     const Sample s = build_sample(spec);
     CHECK(s.report.volume_fraction == Approx(0.60).margin(0.01));
@@ -294,8 +293,7 @@ TEST_CASE("random packing below jamming has overlaps under 0.5 % of the mean rad
   }
 }
 
-TEST_CASE("random packing of 10 000 elements: fraction, overlap, cardinal, isotropy",
-          "[sample]") {
+TEST_CASE("random packing of 10 000 elements: fraction, overlap, cardinal, isotropy", "[sample]") {
   const Sample& s = random_10k();
   const SampleReport& r = s.report;
   CHECK(r.elements == 10000);
@@ -340,8 +338,7 @@ TEST_CASE("contact and Delaunay cardinal numbers of a 3000-element packing", "[s
   for (const Vec3& n : dirs) REQUIRE(n.norm() == Approx(1.0));
 }
 
-TEST_CASE("random packing is reproducible from the seed, whatever the thread count",
-          "[sample]") {
+TEST_CASE("random packing is reproducible from the seed, whatever the thread count", "[sample]") {
   // Large enough for the packing to run threaded (more than 8 blocks of 1024 elements); a low
   // target keeps it quick.
   SampleSpec spec = random_spec(box_spec(30e-6, 20e-6, 30e-6), 9000, BondingKind::contacts);
@@ -440,8 +437,8 @@ void print_report(const char* what, const SampleReport& r) {
       "  %s: %lld elements, %lld beams, volume fraction %.4f, cardinal %.3f [%lld, %lld], "
       "fabric deviator %.4f, mean overlap %.3f %% r (max %.2f %%), dropped edges %lld, "
       "surface fraction %.3f\n",
-      what, static_cast<long long>(r.elements), static_cast<long long>(r.beams),
-      r.volume_fraction, r.cardinal_mean, static_cast<long long>(r.cardinal_min),
+      what, static_cast<long long>(r.elements), static_cast<long long>(r.beams), r.volume_fraction,
+      r.cardinal_mean, static_cast<long long>(r.cardinal_min),
       static_cast<long long>(r.cardinal_max), r.fabric_deviator,
       100.0 * r.mean_overlap / r.radius_mean, 100.0 * r.max_overlap / r.radius_mean,
       static_cast<long long>(r.dropped_edges), r.surface_fraction);
@@ -461,8 +458,7 @@ TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]
     std::vector<double> times;
     for (int k = 0; k < runs; ++k) {
       Timed t = timed_build(spec);
-      std::printf("  %lld elements, run %d: %.2f s\n", static_cast<long long>(n), k + 1,
-                  t.seconds);
+      std::printf("  %lld elements, run %d: %.2f s\n", static_cast<long long>(n), k + 1, t.seconds);
       std::fflush(stdout);
       times.push_back(t.seconds);
       if (k + 1 == runs) kept = std::move(t.sample);
@@ -485,11 +481,12 @@ TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]
   print_report("320k", s320.report);
   std::printf("  peak memory after the 320k build: %.0f MB\n", peak_memory_mb());
 
-  std::printf("criteria (80k): volume fraction 0.63 +- 0.01: %s; mean overlap < 0.5 %% r: %s; "
-              "build < 30 s: %s\n",
-              std::abs(s80.report.volume_fraction - 0.63) <= 0.01 ? "yes" : "NO",
-              s80.report.mean_overlap < 0.005 * s80.report.radius_mean ? "yes" : "NO",
-              t80 < 30.0 ? "yes" : "NO");
+  std::printf(
+      "criteria (80k): volume fraction 0.63 +- 0.01: %s; mean overlap < 0.5 %% r: %s; "
+      "build < 30 s: %s\n",
+      std::abs(s80.report.volume_fraction - 0.63) <= 0.01 ? "yes" : "NO",
+      s80.report.mean_overlap < 0.005 * s80.report.radius_mean ? "yes" : "NO",
+      t80 < 30.0 ? "yes" : "NO");
   std::printf("figure sample_10k_s = %.2f s\n", t10);
   std::printf("figure sample_80k_s = %.2f s\n", t80);
   std::printf("figure sample_320k_s = %.2f s\n", t320);

@@ -41,12 +41,14 @@ class CellGrid {
       for (int a = 0; a < 3; ++a)
         dims_[a] = std::max<std::int64_t>(1, static_cast<std::int64_t>(extent[a] / cell_));
       if (static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]) *
-              static_cast<double>(dims_[2]) <= max_cells)
+              static_cast<double>(dims_[2]) <=
+          max_cells)
         break;
       cell_ *= 1.25;
     }
     // Cells may be stretched to cover the extent exactly (edge >= cell_).
-    for (int a = 0; a < 3; ++a) inv_[a] = static_cast<double>(dims_[a]) / std::max(extent[a], 1e-300);
+    for (int a = 0; a < 3; ++a)
+      inv_[a] = static_cast<double>(dims_[a]) / std::max(extent[a], 1e-300);
     const std::size_t ncell = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
     start_.assign(ncell + 1, 0);
     cell_of_.resize(points.size());

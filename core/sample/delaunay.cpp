@@ -20,7 +20,8 @@ namespace {
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using VertexBase = CGAL::Triangulation_vertex_base_with_info_3<Index, Kernel>;
 using DataStructure =
-    CGAL::Triangulation_data_structure_3<VertexBase, CGAL::Delaunay_triangulation_cell_base_3<Kernel>>;
+    CGAL::Triangulation_data_structure_3<VertexBase,
+                                         CGAL::Delaunay_triangulation_cell_base_3<Kernel>>;
 using Triangulation = CGAL::Delaunay_triangulation_3<Kernel, DataStructure>;
 }  // namespace
 

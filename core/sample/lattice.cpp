@@ -20,10 +20,8 @@ const char* shape_name(const ShapeSpec& shape) {
 // sc: the cubic grid a·(i, j, k). hcp: close-packed planes normal to y (layer k at height
 // k·a·√(2/3)), each a triangular net in x–z (rows j along x, row pitch a·√3/2), layers
 // stacked ABAB: odd layers sit over the centroids of the even layer's triangles.
-Vec3 lattice_point(LatticeKind kind, double a, std::int64_t i, std::int64_t j,
-                   std::int64_t k) {
-  const auto di = static_cast<double>(i), dj = static_cast<double>(j),
-             dk = static_cast<double>(k);
+Vec3 lattice_point(LatticeKind kind, double a, std::int64_t i, std::int64_t j, std::int64_t k) {
+  const auto di = static_cast<double>(i), dj = static_cast<double>(j), dk = static_cast<double>(k);
   if (kind == LatticeKind::sc) return a * Vec3(di, dk, dj);
   const double odd_row = ((j % 2) + 2) % 2 == 1 ? 0.5 : 0.0;
   const bool odd_layer = ((k % 2) + 2) % 2 == 1;
@@ -52,7 +50,8 @@ Sample build_lattice(const SampleSpec& spec) {
     throw UserError(os.str());
   }
   const double r = 0.5 * a;
-  const double cell_volume = spec.lattice == LatticeKind::sc ? a * a * a : a * a * a / std::sqrt(2.0);
+  const double cell_volume =
+      spec.lattice == LatticeKind::sc ? a * a * a : a * a * a / std::sqrt(2.0);
   const double estimate = shape.volume() / cell_volume;
   if (estimate > 2.0e8) {
     os << "sample.spacing: lattice spacing " << a << " m gives about " << estimate
@@ -63,8 +62,8 @@ Sample build_lattice(const SampleSpec& spec) {
   // Origin: one lattice point at distance r from the lower faces (box), or on the axis at
   // x = r (cylinder); the kept set is centred afterwards.
   const Vec3 lo = shape.lower(), hi = shape.upper();
-  const Vec3 origin = shape.kind == ShapeKind::box ? Vec3(lo + Vec3::Constant(r))
-                                                   : Vec3(r, 0.0, 0.0);
+  const Vec3 origin =
+      shape.kind == ShapeKind::box ? Vec3(lo + Vec3::Constant(r)) : Vec3(r, 0.0, 0.0);
   const Vec3 step = lattice_steps(spec.lattice, a);
   // Index ranges covering the bounding box, one spare row each side for the hcp offsets.
   std::array<std::int64_t, 3> first{}, last{};
@@ -172,7 +171,8 @@ Sample build_sample(const SampleSpec& spec) {
   const bool given_beams = spec.source == SampleSource::list && !spec.list_beams.empty();
   if (!given_beams) {
     std::ostringstream os;
-    if (spec.bonding == BondingKind::cutoff && !(spec.bond_cutoff > 0.0 && std::isfinite(spec.bond_cutoff))) {
+    if (spec.bonding == BondingKind::cutoff &&
+        !(spec.bond_cutoff > 0.0 && std::isfinite(spec.bond_cutoff))) {
       os << "sample.bond_cutoff: factor must be positive, found " << spec.bond_cutoff;
       throw UserError(os.str());
     }
@@ -184,9 +184,15 @@ Sample build_sample(const SampleSpec& spec) {
   }
   Sample s;
   switch (spec.source) {
-    case SampleSource::lattice: s = build_lattice(spec); break;
-    case SampleSource::random: s = build_random(spec); break;
-    case SampleSource::list: s = build_list(spec); break;
+    case SampleSource::lattice:
+      s = build_lattice(spec);
+      break;
+    case SampleSource::random:
+      s = build_random(spec);
+      break;
+    case SampleSource::list:
+      s = build_list(spec);
+      break;
     case SampleSource::file:
       GRANOSIM_CHECK(false, "build_sample called with source = file (io/ loads sample files)");
   }
@@ -194,9 +200,15 @@ Sample build_sample(const SampleSpec& spec) {
   // A list that names its beams keeps them; otherwise the bonding method makes them.
   if (!given_beams) {
     switch (spec.bonding) {
-      case BondingKind::cutoff: bond_cutoff(s, spec.bond_cutoff); break;
-      case BondingKind::contacts: bond_contacts(s, kContactTolerance); break;
-      case BondingKind::delaunay: bond_delaunay(s, spec.hull_edge_factor); break;
+      case BondingKind::cutoff:
+        bond_cutoff(s, spec.bond_cutoff);
+        break;
+      case BondingKind::contacts:
+        bond_contacts(s, kContactTolerance);
+        break;
+      case BondingKind::delaunay:
+        bond_delaunay(s, spec.hull_edge_factor);
+        break;
     }
   }
   compute_report(s);

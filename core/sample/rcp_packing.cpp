@@ -1,21 +1,27 @@
 // Random close packing (DESIGN.md 3.1; paper section 3: "random close packing", cardinal
 // number ≈ 6) and contact bonding.
 //
-// Method: soft-sphere compaction. Spheres are inserted at random at a low volume fraction,
-// then their radii are scaled up in stages; after each growth the harmonic repulsion energy
-// U = Σ k/2 δ² over overlaps δ (pairs and the shape's flat, frictionless faces) is minimised
+// Method: soft-sphere compaction. Spheres (radii uniform in r̄(1 ± dispersion), rescaled so
+// that their volume fraction is exactly the target) are inserted at random at volume fraction
+// 0.3, then their radii are scaled up in stages (steps shrinking towards 0.66); after each
+// growth the harmonic repulsion energy U = Σ k/2 δ² over overlaps δ, with pairs and with the
+// shape's frictionless faces (flat, and the cylinder's curved one; 10× stiffer), is relaxed
 // with FIRE (Bitzek et al., PRL 97, 170201, 2006), an inertial descent with strong adaptive
-// damping. The last stage is at the target volume fraction and runs until the mean overlap of
-// touching pairs is well below 0.5 % of the mean radius. Should the packing jam above it (small
-// samples, where the faces lower the attainable density), the radii are shrunk in small steps,
-// never by more than 0.009 in volume fraction. Finally every sphere is put exactly inside the
-// shape.
+// damping. The last stage is at the target and runs until the mean overlap of touching pairs
+// is below 0.4 % of r̄. When the packing jams above that, the radii shrink slowly while it
+// relaxes (a volume control on the excess overlap), never by more than 0.0095 in volume
+// fraction: the faces lower the attainable density of small samples (a cube of 3000
+// elements jams near 0.61, one of 10 000 near 0.62, in the bulk ≈ 0.645). A short polish
+// with hard faces (projection) leaves every sphere exactly inside the shape.
 //
 // Neighbours come from a Verlet list (cell-list build, skin, rebuilt on displacement), so the
 // cost is O(N) per iteration. Determinism: the seed drives one std::mt19937_64 whose bits are
 // mapped to doubles here (std distributions differ between library versions); each element's
 // force is gathered from its neighbour list in a fixed order; global sums are taken over fixed
 // blocks of elements and added in block order. Results are bit-identical for any thread count.
+#include <omp.h>
+#include <stdlib.h>  // getloadavg
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -42,12 +48,25 @@ double uniform01(std::mt19937_64& g) { return static_cast<double>(g() >> 11) * 0
 
 constexpr std::size_t kBlock = 1024;  // fixed reduction blocks (thread-count independent)
 
+// Threads for the packing loops. The FIRE iterations are short and separated by barriers;
+// when the machine is oversubscribed (1-minute load above the core count), busy-waiting
+// OpenMP threads make them several times slower than one thread, so one is used then. The
+// results do not depend on this choice.
+int packing_threads() {
+  const int threads = omp_get_max_threads();
+  double load[1] = {0.0};
+  if (threads > 1 && getloadavg(load, 1) == 1 &&
+      load[0] > static_cast<double>(omp_get_num_procs()) + 0.5)
+    return 1;
+  return threads;
+}
+
 struct Sums {
-  double power = 0.0;       // Σ F·v
-  double vv = 0.0;          // Σ |v|²
-  double ff = 0.0;          // Σ |F|²
-  double overlap = 0.0;     // Σ pair overlaps (each pair twice)
-  double contacts = 0.0;    // number of overlapping pair ends
+  double power = 0.0;     // Σ F·v
+  double vv = 0.0;        // Σ |v|²
+  double ff = 0.0;        // Σ |F|²
+  double overlap = 0.0;   // Σ pair overlaps (each pair twice)
+  double contacts = 0.0;  // number of overlapping pair ends
   double max_overlap = 0.0;
   void add(const Sums& o) {
     power += o.power;
@@ -78,7 +97,7 @@ class Packer {
     nblock_ = (n + kBlock - 1) / kBlock;
     partial_.resize(nblock_);
     disp_.resize(nblock_);
-    parallel_ = n >= kParallelMin;
+    threads_ = n >= kParallelMin ? packing_threads() : 1;
   }
 
   void set_scale(double scale) {
@@ -165,9 +184,10 @@ class Packer {
   int builds() const { return builds_; }
 
  private:
-  static constexpr std::size_t kParallelMin = 8 * kBlock;  // below, threads cost more than they give
-  static constexpr double kSkin = 0.3;                // Verlet skin, units of r̄
-  static constexpr double kWall = 10.0;               // face stiffness / pair stiffness
+  static constexpr std::size_t kParallelMin =
+      8 * kBlock;                        // below, threads cost more than they give
+  static constexpr double kSkin = 0.3;   // Verlet skin, units of r̄
+  static constexpr double kWall = 10.0;  // face stiffness / pair stiffness
 
   // Verlet list: all j ≠ i closer than r_i + r_j + skin, in a fixed order.
   void build_list() {
@@ -177,7 +197,7 @@ class Packer {
     const detail::CellGrid grid(x, 2.0 * scale_ * r0_max_ + kSkin);
     std::vector<std::vector<Index>> parts(nblock_);
     list_start_.assign(n + 1, 0);
-#pragma omp parallel for schedule(dynamic, 1) if (parallel_)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_) if (threads_ > 1)
     for (std::size_t b = 0; b < nblock_; ++b) {
       auto& out = parts[b];
       const std::size_t end = std::min(n, (b + 1) * kBlock);
@@ -220,7 +240,7 @@ class Packer {
   Sums forces() {
     if (list_stale()) build_list();
     const std::size_t n = xr_.size();
-#pragma omp parallel for schedule(static) if (parallel_)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
     for (std::size_t b = 0; b < nblock_; ++b) {
       Sums s;
       const std::size_t end = std::min(n, (b + 1) * kBlock);
@@ -347,7 +367,7 @@ class Packer {
   // FIRE velocity mixing (or a stop with half a step back), then a semi-implicit Euler step.
   void step(double dt, double mix_v, double mix_f, bool reset) {
     const std::size_t n = xr_.size();
-#pragma omp parallel for schedule(static) if (parallel_)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
     for (std::size_t b = 0; b < nblock_; ++b) {
       double worst = 0.0;
       const std::size_t end = std::min(n, (b + 1) * kBlock);
@@ -378,7 +398,7 @@ class Packer {
   double r0_max_ = 1.0;
   double scale_ = 1.0;
   std::size_t nblock_ = 0;
-  bool parallel_ = false;
+  int threads_ = 1;
   std::vector<Sums> partial_;
   std::vector<double> disp_;
   // Verlet list (CSR) and the state it was built in.
@@ -460,9 +480,8 @@ Sample build_random(const SampleSpec& spec) {
         std::max(8.0, std::ceil(phi * volume / (unit_volume * std::pow(max_mean, 3))));
     os << (spec.elements > 0 ? "sample.elements: " : "sample.mean_radius: ") << "too few elements ("
        << count << ", mean radius " << mean_radius << " m) for a random packing of the "
-       << (shape.kind == ShapeKind::box ? "box" : "cylinder") << ": its smallest extent ("
-       << extent << " m) must hold two of the largest spheres; use at least " << needed
-       << " elements";
+       << (shape.kind == ShapeKind::box ? "box" : "cylinder") << ": its smallest extent (" << extent
+       << " m) must hold two of the largest spheres; use at least " << needed << " elements";
     throw UserError(os.str());
   }
   if (count > 2e8) {

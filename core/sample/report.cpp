@@ -158,11 +158,11 @@ void compute_report(Sample& s) {
   }
 
   // Overlaps of all touching pairs (bonded or not).
-  const auto touching = detail::find_pairs(
-      s.position, 2.0 * r.radius_max, [&](std::size_t i, std::size_t j, double d2) {
-        const double reach = s.radius[i] + s.radius[j];
-        return d2 < reach * reach;
-      });
+  const auto touching = detail::find_pairs(s.position, 2.0 * r.radius_max,
+                                           [&](std::size_t i, std::size_t j, double d2) {
+                                             const double reach = s.radius[i] + s.radius[j];
+                                             return d2 < reach * reach;
+                                           });
   double overlap_sum = 0.0;
   for (const auto& pair : touching) {
     const auto i = static_cast<std::size_t>(pair[0]), j = static_cast<std::size_t>(pair[1]);
