@@ -25,6 +25,8 @@ option(GRANOSIM_NATIVE "Optimise for the build machine's processor (-march=nativ
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-O3)
 endif()
+# sqrt without errno: an instruction the force loop can vectorise (granosim never reads errno).
+add_compile_options(-fno-math-errno)
 if(GRANOSIM_NATIVE)
   add_compile_options(-march=native)
 endif()
