@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <string>
 
@@ -421,14 +423,19 @@ double peak_memory_mb() {
 
 struct Timed {
   Sample sample;
-  double seconds = 0.0;
+  double seconds = 0.0;      // wall clock
+  double cpu_seconds = 0.0;  // this process, all threads
 };
+
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 Timed timed_build(const SampleSpec& spec) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
   Timed t;
   t.sample = build_sample(spec);
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  t.cpu_seconds = cpu_seconds() - c0;
   return t;
 }
 
@@ -450,8 +457,14 @@ void print_report(const char* what, const SampleReport& r) {
 // Box 40 × 20 × 40 µm (the paper's sample size), Delaunay bonding, seed 1, target 0.63.
 TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]") {
   SampleSpec spec = random_spec(box_spec(40e-6, 20e-6, 40e-6), 0, BondingKind::delaunay);
-  std::printf("bench_sample: %d OpenMP threads; box 40 x 20 x 40 um, delaunay, seed 1\n",
-              omp_get_max_threads());
+  double load[3] = {0.0, 0.0, 0.0};
+  if (getloadavg(load, 3) != 3) load[0] = load[1] = load[2] = -1.0;
+  std::printf(
+      "bench_sample: %d OpenMP threads, %d cores, load average %.2f %.2f %.2f; box 40 x 20 x "
+      "40 um, delaunay, seed 1\n",
+      omp_get_max_threads(), omp_get_num_procs(), load[0], load[1], load[2]);
+  if (load[0] > omp_get_num_procs() + 0.5)
+    std::printf("  (oversubscribed machine: the packing runs on one thread, timings are high)\n");
   std::fflush(stdout);
   auto median_build = [&](std::int64_t n, int runs, Sample& kept) {
     spec.elements = n;
