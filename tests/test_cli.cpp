@@ -186,3 +186,33 @@ TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regr
     }
   }
 }
+
+TEST_CASE("cli: a saved sample gives the identical run as generation", "[cli][sample]") {
+  const std::string deck = kSource + "/tests/decks/random_block.yaml";
+  const std::string dir = scratch("sample_file");
+  auto s = run_cli("sample " + deck + " --quiet --out " + dir);
+  INFO(s.output);
+  REQUIRE(s.code == 0);
+  REQUIRE(fs::exists(dir + "/sample.h5"));
+  CHECK(fs::exists(dir + "/beam_directions.csv"));
+  CHECK_THAT(s.output, Catch::Contains("volume fraction"));
+  const std::string gen = scratch("sample_generated"), load = scratch("sample_loaded");
+  auto a = run_cli("run " + deck + " --quiet --out " + gen);
+  auto b = run_cli("run " + deck + " --quiet --set sample.source=file --set sample.file=" + dir +
+                   "/sample.h5 --out " + load);
+  INFO(a.output << b.output);
+  REQUIRE(a.code == 0);
+  REQUIRE(b.code == 0);
+  const std::string ca = slurp(gen + "/curves.csv");
+  CHECK(ca.size() > 100);
+  CHECK(ca == slurp(load + "/curves.csv"));
+  // The built sample starts stress-free: at step 0 the elastic energy and the base reaction
+  // are round-off (reference data recomputed from the stored positions), far below their
+  // values 10 steps into the loading.
+  std::vector<std::string> cols;
+  auto rows = granosim::read_csv(gen + "/curves.csv", cols);
+  REQUIRE(cols[3] == "elastic_energy_J");
+  REQUIRE(cols[5] == "base_force_y_N");
+  CHECK(rows[0][3] < 1e-15 * rows[1][3]);
+  CHECK(std::abs(rows[0][5]) < 1e-9 * std::abs(rows.back()[5]));
+}
