@@ -19,6 +19,12 @@
 // mapped to doubles here (std distributions differ between library versions); each element's
 // force is gathered from its neighbour list in a fixed order; global sums are taken over fixed
 // blocks of elements and added in block order. Results are bit-identical for any thread count.
+
+// The compaction is chaotic: a last-bit difference grows into another packing. Fused
+// multiply-adds (contracted under -march=native) would make the sample depend on the build
+// machine, so they are off in this file (the other sums are ordered explicitly, see dot3).
+#pragma GCC optimize("fp-contract=off")
+
 #include <omp.h>
 #include <stdlib.h>  // getloadavg
 
@@ -61,6 +67,14 @@ int packing_threads() {
   return threads;
 }
 
+using Vec4 = Eigen::Vector4d;
+
+// Sums of products in a fixed order (x, y, z). Eigen's vectorised reductions associate
+// differently with the instruction set (SSE, AVX), and the packing must not depend on the
+// machine it was built for; coefficient-wise operations are exact either way.
+inline double dot3(const Vec4& a, const Vec4& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline double norm2(const Vec4& a) { return dot3(a, a); }
+
 struct Sums {
   double power = 0.0;     // Σ F·v
   double vv = 0.0;        // Σ |v|²
@@ -84,8 +98,6 @@ struct Sums {
 // aligned load per neighbour in the force loop.
 class Packer {
  public:
-  using Vec4 = Eigen::Vector4d;
-
   Packer(const ShapeSpec& shape, const std::vector<Vec3>& x, std::vector<double> r0)
       : shape_(shape), r0_(std::move(r0)) {
     const std::size_t n = x.size();
@@ -209,7 +221,7 @@ class Packer {
           if (uj == i) return;
           const Vec4 q = xr_[uj];
           const double reach = p[3] + q[3] + kSkin;
-          if ((q - p).head<3>().squaredNorm() < reach * reach) {
+          if (norm2(q - p) < reach * reach) {
             out.push_back(j);
             ++count;
           }
@@ -251,7 +263,7 @@ class Packer {
           const Vec4 q = xr_[static_cast<std::size_t>(list_[k])];
           const Vec4 d = p - q;
           const double reach = p[3] + q[3];
-          const double d2 = d.head<3>().squaredNorm();
+          const double d2 = norm2(d);
           if (d2 >= reach * reach) continue;
           const double dist = std::sqrt(d2);
           const double overlap = reach - dist;
@@ -266,9 +278,9 @@ class Packer {
         else
           add_wall_force(p, fi);
         f_[i] = fi;
-        s.power += fi.dot(v_[i]);
-        s.vv += v_[i].squaredNorm();
-        s.ff += fi.squaredNorm();
+        s.power += dot3(fi, v_[i]);
+        s.vv += norm2(v_[i]);
+        s.ff += norm2(fi);
       }
       partial_[b] = s;
     }
@@ -381,11 +393,11 @@ class Packer {
         }
         v += dt * f_[i];
         // At most 0.1 r̄ per step (the first iterations start from deep overlaps).
-        const double travel2 = v.squaredNorm() * dt * dt;
+        const double travel2 = norm2(v) * dt * dt;
         if (travel2 > 0.01) v *= 0.1 / std::sqrt(travel2);
         xr_[i] += dt * v;
         if (hard_walls_) confine(xr_[i], v);
-        worst = std::max(worst, (xr_[i] - x_build_[i]).head<3>().squaredNorm());
+        worst = std::max(worst, norm2(xr_[i] - x_build_[i]));
       }
       disp_[b] = worst;
     }
