@@ -471,7 +471,8 @@ TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]
     std::vector<double> times;
     for (int k = 0; k < runs; ++k) {
       Timed t = timed_build(spec);
-      std::printf("  %lld elements, run %d: %.2f s\n", static_cast<long long>(n), k + 1, t.seconds);
+      std::printf("  %lld elements, run %d: %.2f s (CPU %.2f s)\n", static_cast<long long>(n),
+                  k + 1, t.seconds, t.cpu_seconds);
       std::fflush(stdout);
       times.push_back(t.seconds);
       if (k + 1 == runs) kept = std::move(t.sample);
