@@ -266,7 +266,7 @@ TEST_CASE("good deck: units, includes, groups map to RunConfig", "[deck]") {
   CHECK_FALSE(c.output.fields);
 }
 
-TEST_CASE("--set overrides win over the deck and its includes", "[deck]") {
+TEST_CASE("overrides given with --set win over the deck and its includes", "[deck]") {
   const std::string deck = (kDecks / "good_basic.yaml").string();
   const DeckResult r = load_deck(deck, {"beam.young_modulus=20 GPa", "sample.seed=42",
                                         "boundary[1].velocity=[0, -1 m/s, 0]",
