@@ -57,10 +57,52 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   const std::uint8_t mask = spec.kind == TestKind::tensile ? 0x01 : Simulation::kFixAll;
   for (Index i : left_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
   for (Index i : right_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
+  for (Index i : left_) grip_mass_[0] += sim.el.mass[static_cast<std::size_t>(i)];
+  for (Index i : right_) grip_mass_[1] += sim.el.mass[static_cast<std::size_t>(i)];
   if (spec.method == LoadingMethod::relaxation) {
     increment_ = 1;
     set_strain(sim, spec.increment, true);
+  } else {
+    start_loading(sim);
   }
+}
+
+void MechanicalTestStage::start_loading(Simulation& sim) {
+  // The time derivative of set_strain's affine field at λ̇ = strain_rate: the interior moves
+  // with the grips from the first step instead of being hit by them.
+  auto& el = sim.el;
+  const double rate = spec_.strain_rate;
+  if (spec_.kind == TestKind::tensile) {
+    for (std::size_t i = 0; i < el.size(); ++i)
+      if (!(sim.fixed[i] & 0x01)) el.velocity[i].x() = rate * (el.position[i].x() - x_mid_);
+    return;
+  }
+  // Each cross-section turns about its centre at the rate interpolated between the grips;
+  // in bending (curvature rate k' = 2 w / sep0) the axis also deflects at
+  // v_y = k'/2 (ξ² − (sep0/2)²), ξ = x − x_mid, so that the sections stay normal to it
+  // (Euler–Bernoulli, exact in pure bending) and no transverse vibration is started.
+  const bool bending = spec_.kind == TestKind::bending;
+  const Vec3 axis = bending ? Vec3::UnitZ() : Vec3::UnitX();
+  const double w = grip_angle(rate);  // rad/s, right grip
+  const double kappa_rate = 2.0 * w / sep0_;
+  for (std::size_t i = 0; i < el.size(); ++i) {
+    if (sim.fixed[i] == Simulation::kFixAll) continue;
+    const double xi = el.position[i].x() - x_mid_;
+    const Vec3 omega = xi / (0.5 * sep0_) * w * axis;
+    el.velocity[i] = omega.cross(el.position[i] - Vec3(el.position[i].x(), 0.0, 0.0));
+    if (bending) el.velocity[i].y() += 0.5 * kappa_rate * (xi * xi - 0.25 * sep0_ * sep0_);
+    el.angular_velocity[i] = omega;
+  }
+}
+
+bool MechanicalTestStage::cracked(const Simulation& sim) {
+  if (!cracked_)
+    for (std::uint8_t intact : sim.beams.intact)
+      if (!intact) {
+        cracked_ = true;
+        break;
+      }
+  return cracked_;
 }
 
 double MechanicalTestStage::grip_angle(double lambda) const {
@@ -88,18 +130,19 @@ void MechanicalTestStage::set_strain(Simulation& sim, double lambda, bool affine
   }
   const Vec3 axis = spec_.kind == TestKind::bending ? Vec3::UnitZ() : Vec3::UnitX();
   const double a = grip_angle(lambda);
-  auto place = [&](const std::vector<Index>& grip, const Vec3& c, double angle) {
+  auto place = [&](const std::vector<Index>& grip, const Vec3& c, double angle, int g) {
     const Quat R(Eigen::AngleAxisd(angle, axis));
+    const Vec3 shift(offset_[g], 0.0, 0.0);
     for (Index idx : grip) {
       const auto i = static_cast<std::size_t>(idx);
-      el.position[i] = c + R * (sim.position0[i] - c);
+      el.position[i] = c + shift + R * (sim.position0[i] - c);
       el.orientation[i] = (R * q0_[i]).normalized();
-      el.velocity[i].setZero();
+      el.velocity[i] = Vec3(velocity_[g], 0.0, 0.0);
       el.angular_velocity[i].setZero();
     }
   };
-  place(left_, cl0_, -a);
-  place(right_, cr0_, a);
+  place(left_, cl0_, -a, 0);
+  place(right_, cr0_, a, 1);
   if (affine_guess) {
     // Interior: each cross-section rotated by the interpolated grip angle.
     const double da = grip_angle(dlambda);
@@ -116,6 +159,9 @@ void MechanicalTestStage::set_strain(Simulation& sim, double lambda, bool affine
 
 void MechanicalTestStage::prescribe(Simulation& sim) {
   if (done_) return;
+  const bool free_axial = spec_.kind != TestKind::tensile;
+  if (free_axial)
+    for (int g = 0; g < 2; ++g) offset_[g] += sim.dt * velocity_[g];
   if (pending_increment_) {
     // Applied before the force evaluation of this step, so the loop's forces stay consistent.
     pending_increment_ = false;
@@ -132,6 +178,8 @@ void MechanicalTestStage::prescribe(Simulation& sim) {
       for (Index i : left_) sim.el.velocity[static_cast<std::size_t>(i)].x() = -v;
       for (Index i : right_) sim.el.velocity[static_cast<std::size_t>(i)].x() = v;
     }
+  } else if (free_axial) {
+    set_strain(sim, lambda_, false);  // the grips at their new axial positions
   }
 }
 
@@ -183,9 +231,22 @@ TestRecord MechanicalTestStage::measure(const Simulation& sim) const {
 
 void MechanicalTestStage::after_forces(Simulation& sim) {
   if (done_) return;
+  if (spec_.kind != TestKind::tensile) {
+    // Axial motion of the bending / torsion grips under the sample's net axial force on them
+    // (symplectic Euler with prescribe's position update), damped like the elements when
+    // the damping is local.
+    const auto& in = sim.config.integrator;
+    for (int g = 0; g < 2; ++g) {
+      double f = 0.0;
+      for (Index i : g ? right_ : left_) f += sim.el.force[static_cast<std::size_t>(i)].x();
+      if (in.damping == DampingKind::local && velocity_[g] != 0.0)
+        f -= in.alpha * std::abs(f) * (velocity_[g] > 0.0 ? 1.0 : -1.0);
+      velocity_[g] += sim.dt * f / grip_mass_[g];
+    }
+  }
   auto finish_if_failed = [&](const TestRecord& r) {
     peak_ = std::max(peak_, r.stress);
-    if (peak_ > 0.0 && r.stress < spec_.stop_drop * peak_) {
+    if (peak_ > 0.0 && r.stress < spec_.stop_drop * peak_ && cracked(sim)) {
       done_ = true;
       done_reason_ = "test_failure";
     } else if (lambda_ >= spec_.max_strain - 1e-15) {

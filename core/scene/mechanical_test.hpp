@@ -4,10 +4,17 @@
 //            uniaxial stress without clamping end effects);
 //   bending  grips rotated in opposite senses about z through their centroids (clamped);
 //   torsion  grips rotated in opposite senses about x (clamped).
+// Bending and torsion grips are rigid bodies whose rotation is imposed and whose axial
+// position is free (no applied axial force): pure bending and free-end torsion. Without
+// this freedom a cracked section carries the moment by arching against the fixed grips and
+// the load keeps rising after the crack.
 // The load parameter λ is a nominal strain: tensile ε = Δsep/sep0; bending surface strain
 // κR with κ = relative grip rotation / sep0; torsion surface shear strain γ = φR/sep0.
 // Two drivers: `relaxation` (λ raised by increments, each relaxed to equilibrium by the
-// damped time loop: cheap for elastic measurements) and `loading` (λ = rate × t).
+// damped time loop: cheap for elastic measurements) and `loading` (λ = rate × t, starting
+// from the velocity field of the imposed deformation rate, so no start-up shock wave runs
+// through the sample). Failure: the stress falls below stop_drop × peak once a beam has
+// broken (dynamic oscillations before any damage never end a test).
 #pragma once
 
 #include <string>
@@ -62,6 +69,8 @@ class MechanicalTestStage : public Stage {
   void set_strain(Simulation& sim, double lambda, bool affine_guess);
   TestRecord measure(const Simulation& sim) const;
   double grip_angle(double lambda) const;  // rotation of the right grip (left: opposite)
+  void start_loading(Simulation& sim);      // initial velocity field of the loading
+  bool cracked(const Simulation& sim);      // a beam has broken (cached once true)
 
   TestSpec spec_;
   double radius_;  // m, nominal cylinder radius R
@@ -71,6 +80,11 @@ class MechanicalTestStage : public Stage {
   double sep0_ = 0.0;         // m
   double x_mid_ = 0.0;
   std::vector<Quat> q0_;
+  // Bending/torsion: free axial translation of each grip (rigid body of mass grip_mass_).
+  double offset_[2] = {0.0, 0.0};    // m, axial displacement of the left / right grip
+  double velocity_[2] = {0.0, 0.0};  // m/s
+  double grip_mass_[2] = {0.0, 0.0}; // kg
+  bool cracked_ = false;
   double lambda_ = 0.0;
   std::int64_t increment_ = 0;
   std::int64_t increment_start_ = 0;

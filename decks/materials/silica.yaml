@@ -6,3 +6,14 @@ beam:
   young_modulus: 98673414023.019058
   poisson_ratio: 0.29999999999999999
   radius_ratio: 0.68428754657996471
+# Failure calibration (paper section 5, Fig. 8), made by:
+#   scripts/validate_table1 --calibrate --cal-seeds 1,2,3,4 --thresholds 24,28,32,36 --elements 10000
+# decks/tensile.yaml to failure (strain rate 1e4 /s) on 4 samples of 10000 elements (seeds 1,2,3,4) at thresholds 24,28,32,36 MPa:
+# strength = 1.6722 x threshold + 0.286 MPa (R^2 0.999), solved for 50 MPa; per-sample spread of the solution 0.10 MPa.
+# Element stress sigma_i = 1/(2 Omega_i) sum sym(r x f), Omega_i = sphere volume / volume
+# fraction (failure.volume: fraction): its volume average is the macroscopic stress, so
+# tr(sigma_i)/3 averages sigma/3 in uniaxial tension. The paper's 64 MPa belongs to
+# its own convention for Omega_i and eq. 2 and is not comparable number for number.
+failure:
+  criterion: hydrostatic
+  hydrostatic_threshold: 2.97295e+07

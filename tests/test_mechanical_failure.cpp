@@ -1,0 +1,86 @@
+// Mechanical tests under continuous loading (DESIGN.md 3.6, paper section 5.2): the loading
+// starts from the velocity field of the imposed deformation (no start-up shock), a test
+// without cracks never reports failure, and bending grips are axially free so that a cracked
+// sample unloads (pure bending). Small cylinders from the failure decks (decks/tensile.yaml,
+// decks/bending.yaml: radius 10 um, length 40 um), 1500 elements, one thread.
+#include <omp.h>
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/sample/sample.hpp"
+#include "core/scene/mechanical_test.hpp"
+#include "io/deck.hpp"
+
+using namespace granosim;
+
+namespace {
+
+const std::string kSource = GRANOSIM_SOURCE_DIR;
+
+struct OneThread {
+  int saved = omp_get_max_threads();
+  OneThread() { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved); }
+};
+
+RunConfig small(const std::string& deck, std::vector<std::string> overrides) {
+  overrides.push_back("sample.elements=1500");
+  overrides.push_back("sample.seed=31");
+  overrides.push_back("failure.hydrostatic_threshold=30e6");  // the deck's material may lack it
+  return load_deck(kSource + "/decks/" + deck, overrides).config;
+}
+
+// Largest |stress − slope·strain| over the records, relative to the largest stress, with the
+// least-squares slope through the origin.
+double worst_linear_deviation(const std::vector<TestRecord>& rec) {
+  double sxx = 0.0, sxy = 0.0, smax = 0.0;
+  for (const auto& r : rec) {
+    sxx += r.strain * r.strain;
+    sxy += r.strain * r.stress;
+    smax = std::max(smax, std::abs(r.stress));
+  }
+  const double slope = sxy / sxx;
+  double worst = 0.0;
+  for (const auto& r : rec) worst = std::max(worst, std::abs(r.stress - slope * r.strain));
+  return worst / smax;
+}
+
+}  // namespace
+
+TEST_CASE("mechanical: elastic loading is smooth from the first step and does not fail",
+          "[mechanical]") {
+  const OneThread one_thread;
+  for (const char* deck : {"tensile.yaml", "bending.yaml", "torsion.yaml"}) {
+    // Strain 2e-4 at 1e4 /s: 20 ns, about three wave transits; no criterion, no crack.
+    const RunConfig c = small(deck, {"failure.criterion=none", "test.max_strain=2e-4"});
+    const Sample s = build_sample(c.sample);
+    std::vector<TestRecord> rec;
+    const TestResult r = run_mechanical_test(s, c, &rec);
+    const double dev = worst_linear_deviation(rec);
+    INFO(deck << ": " << rec.size() << " records, peak " << r.peak_stress
+              << " Pa, worst deviation from linear " << dev);
+    CHECK_FALSE(r.failed);
+    CHECK(rec.size() > 20);
+    // A sample at rest hit by grips at full speed rang at about half the final stress here.
+    CHECK(dev < 0.08);
+  }
+}
+
+TEST_CASE("mechanical: a bent sample that cracks unloads (grips free axially)", "[mechanical]") {
+  const OneThread one_thread;
+  // With axially fixed grips the cracked section arched between them and the moment kept
+  // rising to max_strain; with free grips the moment falls below half its peak.
+  const RunConfig c = small("bending.yaml", {"test.max_strain=0.003"});
+  const Sample s = build_sample(c.sample);
+  std::vector<TestRecord> rec;
+  const TestResult r = run_mechanical_test(s, c, &rec);
+  INFO("peak " << r.peak_stress << " Pa at strain " << r.peak_strain << ", last strain "
+               << rec.back().strain);
+  CHECK(r.failed);
+  CHECK(rec.back().strain < 0.5 * c.test.max_strain);
+  CHECK(rec.back().stress < 0.5 * r.peak_stress);
+}
