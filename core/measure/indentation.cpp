@@ -273,15 +273,33 @@ std::vector<IndentationFigure> indentation_figures(const Simulation& sim,
 
   double mean_radius = 0.0;
   for (double r : sim.el.radius) mean_radius += r / static_cast<double>(sim.el.size());
+  f.push_back({"axis_x_m", st->start().x(), false});
+  f.push_back({"axis_z_m", st->start().z(), false});
+  f.push_back({"top_y_m", st->top_y(), false});
+  f.push_back({"critical_load_end_contact_radius_m",
+               end.reached ? end.contact_radius_over : kNaN, false});
+  // The cone is fitted in the upper half of the sample only: under a block of finite
+  // thickness H on its support the bottom face cracks too (plate bending, stress ~ P/H²),
+  // late in the cone zone, and those elements (a quarter of the critical ones at P_f^max in
+  // a 14 um block) are a second crack system, not outliers of the flank: they break the
+  // robust fit of whole sectors. The paper's cone reaches l sin a ≈ 4 um below a 20 um block.
+  double bottom_y = kInfinity;
+  for (std::size_t i = 0; i < sim.el.size(); ++i)
+    bottom_y = std::min(bottom_y, sim.position0[i].y() - sim.el.radius[i]);
+  const double fit_floor_y = 0.5 * (st->top_y() + bottom_y);
   const auto cone_at = [&](const std::string& name, std::int64_t last_step) {
     std::vector<Vec3> pts;
+    std::size_t critical = 0;
     for (std::size_t i = 0; i < sim.el.size(); ++i) {
       const std::int64_t s = sim.critical_step[i];
-      if (s >= 0 && s <= last_step) pts.push_back(sim.position0[i]);
+      if (s < 0 || s > last_step) continue;
+      ++critical;
+      if (sim.position0[i].y() >= fit_floor_y) pts.push_back(sim.position0[i]);
     }
     const ConeGeometry g =
         measure_cone(pts, st->start(), st->top_y(), end.contact_radius_over, mean_radius, 8);
-    f.push_back({name + ".critical_elements", count(pts.size()), true});
+    f.push_back({name + ".critical_elements", count(critical), true});
+    f.push_back({name + ".upper_half", count(pts.size()), true});
     f.push_back({name + ".points_used", count(g.points_used), true});
     f.push_back({name + ".sectors_used", count(g.sectors_used), true});
     f.push_back({name + ".angle_deg", g.angle_deg, false});

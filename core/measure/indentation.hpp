@@ -110,8 +110,10 @@ struct IndentationFigure {
 // rule of critical_loads evaluated every step instead of every output row), whether the ruin
 // zone was reached (critical_loads on the log rows, or the final load), the Hertz band share,
 // and the cone geometry at P_f^max and at the end of the run. The cone uses the reference
-// (t = 0) positions of the critical elements, the contact-radius over-estimate at P_f^max as
-// the contact zone, the mean element radius and 8 sectors.
+// (t = 0) positions of the critical elements in the upper half of the sample (the bottom
+// face's own cracks left out), the contact-radius over-estimate at P_f^max as the contact
+// zone, the mean element radius and 8 sectors. Also the indenter axis (x, z), the top face
+// and the contact radius at P_f^max, for the plot scripts.
 std::vector<IndentationFigure> indentation_figures(const Simulation& sim,
                                                    const IndentationLog& log);
 

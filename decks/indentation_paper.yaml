@@ -1,0 +1,57 @@
+# Spherical indentation, the paper's scene (DESIGN.md 3.5, paper sections 6.1-6.2): a silica
+# block of 40 x 20 x 40 um (x, y, z; indented face +y) with about 80 000 random close packed
+# elements and Delaunay beams (about 520 000 beams, 13 per element counted from both ends),
+# the calibrated silica beams, and the paper's indenter (diamond, R = 10 um, 1054 GPa,
+# nu 0.1) pushed along -y until ruin (DESIGN.md 3.5: the paper's 80 000 steps at 0.3 m/s are
+# only 0.36 um of travel, too short for the reported loads). Bottom face held in y (6.1).
+#   scripts/validate_indentation            (runs this deck, prints Table 5 beside ours)
+#   granosim run decks/indentation_paper.yaml --threads 2 --out out/indentation_paper
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s. The quick scene's speed/accuracy
+# sweep (scripts/sweep_indentation) shows that the elastic curve is rate independent at
+# 3 m/s (P within 1 % of the 1 m/s run) and bounds the change of P_f and of the cone angle;
+# see the README's indentation section for the measured figures.
+# Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
+# Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
+# (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
+include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
+title: spherical indentation (paper scene)
+sample:
+  source: random
+  shape: box
+  size: ["40 um", "20 um", "40 um"]
+  elements: 80000
+  radius_dispersion: 0.25
+  volume_fraction: 0.63
+  bonding: delaunay
+  seed: 1
+material:
+  density: "2200 kg/m^3"
+  young_modulus: "72.5 GPa"      # the element side of the Hertz contact (eq. 6)
+  poisson_ratio: 0.17
+failure:
+  criterion: hydrostatic           # threshold: the calibrated one of materials/silica.yaml
+integrator:
+  time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
+  damping: local
+  alpha: 0.5
+indenter:
+  enabled: true
+  radius: "10 um"
+  young_modulus: "1054 GPa"
+  poisson_ratio: 0.1
+  velocity: "3 m/s"
+boundary:
+  - name: bottom
+    region: face
+    face: -y
+    thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
+    fix: [y]
+stop:
+  max_steps: 2000000
+  max_travel: "4 um"               # safety net: ruin comes first (about 1 um)
+  ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
+output:
+  curve_every: 100
+  field_every: 20000               # a few snapshots (plus the first and the last)
+  curves: [step, time, kinetic_energy, elastic_energy, broken_beams, critical_elements,
+           indenter]

@@ -1,0 +1,63 @@
+# Spherical indentation, quick scene (DESIGN.md 3.5, paper section 6): the README's default
+# indentation run. A silica block of 20 x 14 x 20 um (x, y, z; the paper's is 40 x 20 x 40)
+# with about 14 000 random close packed elements of the paper scene's size (mean radius
+# 0.38 um) and Delaunay beams (about 88 000 beams), the calibrated silica beams, and the
+# paper's indenter (diamond, R = 10 um, 1054 GPa, nu 0.1) pushed along -y into the top face
+# (+y) until ruin. Bottom face held in y (paper 6.1), other faces free. Cracking starts at
+# the surface on a ring around the contact and grows down and out as a cone; the block is
+# too narrow for the paper's whole cone (its flank reaches the sides), so the paper's
+# figures come from decks/indentation_paper.yaml. 14 um rather than 10 um of thickness:
+# under a 10 um block the bottom face cracks (plate bending on the support, stress ~ P/H^2)
+# while the cone is still growing.
+#   granosim run decks/indentation_quick.yaml --out out/indentation_quick
+#   scripts/plot_indentation out/indentation_quick
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 10 times fewer steps (about
+# 19 000 to ruin). The sweep (scripts/sweep_indentation) compares 0.3, 1, 3 and 10 m/s: the
+# elastic curve is rate independent (the load at 3 m/s within 1 % of 1 m/s) and the README
+# lists how P_f and the cone angle move with the velocity.
+# Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2);
+# the sweep's --alphas runs check 0.3 and 0.7.
+# Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
+# (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
+include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
+title: spherical indentation (quick)
+sample:
+  source: random
+  shape: box
+  size: ["20 um", "14 um", "20 um"]
+  elements: 14000
+  radius_dispersion: 0.25
+  volume_fraction: 0.63
+  bonding: delaunay
+  seed: 1
+material:
+  density: "2200 kg/m^3"
+  young_modulus: "72.5 GPa"      # the element side of the Hertz contact (eq. 6)
+  poisson_ratio: 0.17
+failure:
+  criterion: hydrostatic           # threshold: the calibrated one of materials/silica.yaml
+integrator:
+  time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
+  damping: local
+  alpha: 0.5
+indenter:
+  enabled: true
+  radius: "10 um"
+  young_modulus: "1054 GPa"
+  poisson_ratio: 0.1
+  velocity: "3 m/s"
+boundary:
+  - name: bottom
+    region: face
+    face: -y
+    thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
+    fix: [y]
+stop:
+  max_steps: 2000000
+  max_travel: "4 um"               # safety net: ruin comes first (about 0.6 um)
+  ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
+output:
+  curve_every: 100
+  field_every: 5000                # a few snapshots (plus the first and the last)
+  curves: [step, time, kinetic_energy, elastic_energy, broken_beams, critical_elements,
+           indenter]

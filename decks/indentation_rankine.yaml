@@ -1,0 +1,55 @@
+# Criterion comparison (paper section 4.1, Figs. 6-7): the quick indentation scene of
+# decks/indentation_quick.yaml with the "standard" per-beam Rankine criterion (eq. 1;
+# DESIGN.md 3.4) instead of the hydrostatic one. Same sample, indenter, damping and stops.
+#   granosim run decks/indentation_rankine.yaml --out out/indentation_rankine
+#   scripts/plot_indentation out/indentation_rankine --points broken
+# Threshold: 175 MPa, for a macroscopic tensile strength of 50 MPa. First estimate: a beam
+# along the load of a sample strained by e carries N/A = E_mu e (affine strain), that is
+# E_mu / E_M x the macroscopic stress = 98.7 / 72.5 x 50 = 68 MPa at 50 MPa, and oblique
+# beams add a bending stress r M / I of the same order, so about 100 MPa. Measured on
+# decks/tensile.yaml (10 000 elements, seed 21) with failure.criterion=rankine: 100 MPa gives
+# a tensile strength of 28.9 MPa and 175 MPa gives 49.8 MPa (strength = 0.285 x threshold):
+# the non-affine beam stresses are about 3.5 times the macroscopic stress, not 2.
+include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
+title: spherical indentation (quick), rankine criterion
+sample:
+  source: random
+  shape: box
+  size: ["20 um", "14 um", "20 um"]
+  elements: 14000
+  radius_dispersion: 0.25
+  volume_fraction: 0.63
+  bonding: delaunay
+  seed: 1
+material:
+  density: "2200 kg/m^3"
+  young_modulus: "72.5 GPa"      # the element side of the Hertz contact (eq. 6)
+  poisson_ratio: 0.17
+failure:
+  criterion: rankine
+  rankine_threshold: "175 MPa"     # 50 MPa tensile strength, see above
+integrator:
+  time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
+  damping: local
+  alpha: 0.5
+indenter:
+  enabled: true
+  radius: "10 um"
+  young_modulus: "1054 GPa"
+  poisson_ratio: 0.1
+  velocity: "3 m/s"
+boundary:
+  - name: bottom
+    region: face
+    face: -y
+    thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
+    fix: [y]
+stop:
+  max_steps: 2000000
+  max_travel: "4 um"               # safety net: ruin comes first (about 0.6 um)
+  ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
+output:
+  curve_every: 100
+  field_every: 5000                # a few snapshots (plus the first and the last)
+  curves: [step, time, kinetic_energy, elastic_energy, broken_beams, critical_elements,
+           indenter]
