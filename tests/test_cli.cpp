@@ -2,6 +2,8 @@
 // determinism across thread counts, the stability guard, deck regression.
 #include <catch2/catch.hpp>
 
+#include "cli_support.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,24 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kSource = GRANOSIM_SOURCE_DIR;
-const std::string kBinary = GRANOSIM_BINARY;
 
-struct Result {
-  int code;
-  std::string output;
-};
-
-// Run the binary with arguments; capture stdout + stderr.
-Result run_cli(const std::string& args) {
-  const std::string cmd = kBinary + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using granosim::test::run_cli;
 
 std::string scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("granosim_test_" + name);

@@ -4,6 +4,8 @@
 // shortened, against tests/reference/indentation_quick.csv through the binary.
 #include <catch2/catch.hpp>
 
+#include "cli_support.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -28,7 +30,6 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kSource = GRANOSIM_SOURCE_DIR;
-const std::string kBinary = GRANOSIM_BINARY;
 const std::string kQuickDeck = kSource + "/decks/indentation_quick.yaml";
 
 // One output row of the elastic indentation.
@@ -141,21 +142,8 @@ TEST_CASE("indentation deck: Hertz P(delta) within 5 % once a few elements touch
 
 namespace {
 
-struct Cli {
-  int code;
-  std::string output;
-};
-
-Cli run_cli(const std::string& args) {
-  const std::string cmd = kBinary + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using granosim::test::Cli;
+using granosim::test::run_cli;
 
 }  // namespace
 

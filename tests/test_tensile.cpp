@@ -7,6 +7,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <catch2/catch.hpp>
+
+#include "cli_support.hpp"
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,7 +25,6 @@ using namespace granosim;
 namespace {
 
 const std::string kSource = GRANOSIM_SOURCE_DIR;
-const std::string kBinary = GRANOSIM_BINARY;
 const std::string kDeck = kSource + "/decks/tensile_elastic.yaml";
 
 RunConfig deck_config(const std::vector<std::string>& overrides = {}) {
@@ -66,21 +67,8 @@ Micro calibrated_micro() {
   return m;
 }
 
-struct Cli {
-  int code;
-  std::string output;
-};
-
-Cli run_cli(const std::string& args) {
-  const std::string cmd = kBinary + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using granosim::test::Cli;
+using granosim::test::run_cli;
 
 std::string scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("granosim_test_tensile_" + name);
