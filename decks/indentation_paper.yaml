@@ -6,11 +6,13 @@
 # only 0.36 um of travel, too short for the reported loads). Bottom face held in y (6.1).
 #   scripts/validate_indentation            (runs this deck, prints Table 5 beside ours)
 #   granosim run decks/indentation_paper.yaml --threads 2 --out out/indentation_paper
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s. The quick scene's speed/accuracy
-# sweep (scripts/sweep_indentation) shows that the elastic curve is rate independent at
-# 3 m/s (P within 1 % of the 1 m/s run) and bounds the change of P_f and of the cone angle;
-# see the README's indentation section for the measured figures.
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s, the fastest speed that keeps P_f
+# within 10 % in the quick scene's sweep (scripts/sweep_indentation; see the quick deck).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
+# Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
+# 0.38 um). Measured (granosim 0.1.0, seed 1): 26 258 steps to ruin; P_f^min 36 mN,
+# P_f^max 214 mN; cone at P_f^max 27 +- 9 deg (sector mean; median 30 deg), surface diameter
+# 11.8 um; 51 ns per bond-step on 2 threads, so about 13 min in all on 2 idle cores.
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)

@@ -11,12 +11,15 @@
 # while the cone is still growing.
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 10 times fewer steps (about
-# 19 000 to ruin). The sweep (scripts/sweep_indentation) compares 0.3, 1, 3 and 10 m/s: the
-# elastic curve is rate independent (the load at 3 m/s within 1 % of 1 m/s) and the README
-# lists how P_f and the cone angle move with the velocity.
-# Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2);
-# the sweep's --alphas runs check 0.3 and 0.7.
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 440 steps to ruin, 72 s on
+# 2 threads (load average 1.5). scripts/sweep_indentation on this deck: the elastic load is
+# rate independent (3 m/s within 0.2 % of 1 m/s at equal travel, 10 m/s within 1.1 %), and
+# so are P_f^min (26.0-26.3 mN at 1, 3 and 10 m/s) and the cone angle (within 2 deg), but
+# P_f^max grows with the speed: 135.6 mN at 1 m/s, 146.6 at 3 (+8 %), 200.9 at 10 (+48 %).
+# 3 m/s is the fastest speed that keeps P_f within 10 % of the slow runs.
+# Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
+# Sweep: alpha 0.3 / 0.5 / 0.7 give P_f^max 136.8 / 146.6 / 160.8 mN, with P_f^min
+# (26.2-26.3 mN) and the cone angle (29.4-29.7 deg) unchanged.
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)

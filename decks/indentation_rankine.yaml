@@ -1,6 +1,7 @@
 # Criterion comparison (paper section 4.1, Figs. 6-7): the quick indentation scene of
 # decks/indentation_quick.yaml with the "standard" per-beam Rankine criterion (eq. 1;
-# DESIGN.md 3.4) instead of the hydrostatic one. Same sample, indenter, damping and stops.
+# DESIGN.md 3.4) instead of the hydrostatic one. Same sample, indenter and damping; run to
+# the travel at which the hydrostatic deck reaches ruin (the ruin stop is off, see stop).
 #   granosim run decks/indentation_rankine.yaml --out out/indentation_rankine
 #   scripts/plot_indentation out/indentation_rankine --points broken
 # Threshold: 175 MPa, for a macroscopic tensile strength of 50 MPa. First estimate: a beam
@@ -46,8 +47,9 @@ boundary:
     fix: [y]
 stop:
   max_steps: 2000000
-  max_travel: "4 um"               # safety net: ruin comes first (about 0.6 um)
-  ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
+  max_travel: "0.8 um"             # the hydrostatic quick deck's travel at ruin
+  ruin_fraction: 0                 # off: beams under the first contacts break at 0.1 mN and
+                                   # the load dips at once, which the ruin rule takes for ruin
 output:
   curve_every: 100
   field_every: 5000                # a few snapshots (plus the first and the last)
