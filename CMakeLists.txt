@@ -35,15 +35,21 @@ if(GRANOSIM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# core: the simulation library (no YAML, no HDF5). CGAL only in core/sample/delaunay.cpp.
+# core: the simulation library (no YAML, no HDF5). CGAL only in core/sample/delaunay.cpp,
+# built on its own: CGAL's usage requirements add -frounding-math, which must not reach the
+# rest of the core (it stops GCC from vectorising the force loop).
 file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/core/*.cpp)
+set(CGAL_SOURCE ${PROJECT_SOURCE_DIR}/core/sample/delaunay.cpp)
+list(REMOVE_ITEM CORE_SOURCES ${CGAL_SOURCE})
+add_library(granosim_cgal STATIC ${CGAL_SOURCE})
+target_include_directories(granosim_cgal PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(granosim_cgal PRIVATE Eigen3::Eigen CGAL::CGAL)
+# CGAL headers are not -Wconversion clean: relax only for the one CGAL file.
+target_compile_options(granosim_cgal PRIVATE ${GRANOSIM_WARNINGS} -Wno-conversion -Wno-shadow -Wno-pedantic)
 add_library(granosim_core STATIC ${CORE_SOURCES})
 target_include_directories(granosim_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(granosim_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE CGAL::CGAL)
+target_link_libraries(granosim_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE granosim_cgal)
 target_compile_options(granosim_core PRIVATE ${GRANOSIM_WARNINGS})
-# CGAL headers are not -Wconversion clean: relax only for the one CGAL file.
-set_source_files_properties(${PROJECT_SOURCE_DIR}/core/sample/delaunay.cpp PROPERTIES
-  COMPILE_OPTIONS "-Wno-conversion;-Wno-shadow;-Wno-pedantic")
 
 # io: decks (yaml-cpp), CSV, HDF5 + XDMF, summary.
 file(GLOB_RECURSE IO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/*.cpp)

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "core/model/beam_batch.hpp"
 #include "core/model/beam_law.hpp"
 #include "core/state/state.hpp"
 
@@ -200,4 +201,67 @@ TEST_CASE("beam: end rotation is robust for tiny and large angles", "[beam]") {
   const double b = 2.5;
   const Vec3 e2(std::cos(b), std::sin(b), 0.0);
   CHECK(end_rotation(n, e2).z() == Approx(b).epsilon(1e-12));
+}
+
+// The vector force loop (core/model/beam_batch.hpp) against the reference beam_loads():
+// random element frames at creation (the R_k R_k0ᵀ path), deformed states with small
+// rotations (series lanes) and large ones (the exact fallback), broken beams, and a beam
+// count that leaves a partial last block.
+TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
+  std::mt19937_64 g(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const bool identity0 : {true, false}) {
+    for (const double rot : {1e-4, 3e-3, 0.3}) {
+      const std::size_t n = 40;
+      Elements el;
+      el.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        el.position[i] = kL * Vec3(u(g), u(g), u(g)) * 3.0;
+        el.radius[i] = kR * (1.0 + 0.2 * u(g));
+        if (!identity0) el.orientation[i] = random_rotation(g);
+      }
+      Beams bm;
+      const std::size_t m = 8 * 4 + 5;  // four full blocks and a partial one
+      bm.resize(m);
+      for (std::size_t b = 0; b < m; ++b) {
+        bm.first[b] = static_cast<Index>(b % n);
+        bm.second[b] = static_cast<Index>((b * 7 + 3) % n);
+        if (bm.first[b] == bm.second[b]) bm.second[b] = static_cast<Index>((b + 1) % n);
+        bm.ref[b] = make_beam_ref(el, bm.first[b], bm.second[b], 0.6);
+      }
+      for (std::size_t b = 0; b < m; b += 9) bm.intact[b] = 0;
+      const BeamBatch batch(bm, el.orientation);
+      // Deform: move and rotate every element.
+      for (std::size_t i = 0; i < n; ++i) {
+        el.position[i] += 1e-3 * kL * Vec3(u(g), u(g), u(g));
+        el.orientation[i] =
+            (Quat(Eigen::AngleAxisd(rot * u(g), random_unit(g))) * el.orientation[i]).normalized();
+      }
+      std::vector<ElementPose> pose(n);
+      const BeamMaterial mat = BeamMaterial::from(kE, kNu);
+      batch.poses(el, pose);
+      batch.evaluate(pose, bm, mat);
+      for (std::size_t b = 0; b < m; ++b) {
+        const auto i = static_cast<std::size_t>(bm.first[b]);
+        const auto j = static_cast<std::size_t>(bm.second[b]);
+        if (!bm.intact[b]) {
+          CHECK(bm.force1[b].norm() == 0.0);
+          CHECK(bm.torque1[b].norm() == 0.0);
+          CHECK(bm.torque2[b].norm() == 0.0);
+          continue;
+        }
+        const BeamLoads L =
+            beam_loads({el.position[i], el.orientation[i].toRotationMatrix()},
+                       {el.position[j], el.orientation[j].toRotationMatrix()}, bm.ref[b], mat);
+        // Scales: the force and moment magnitudes of this deformation; agreement to 1e-9 of
+        // them (the two evaluations differ in rounding only, through R R0ᵀ and reciprocals).
+        const double fs = std::max(L.force1.norm(), 1e-30);
+        const double ts = std::max({L.torque1.norm(), L.torque2.norm(), 1e-30});
+        INFO("beam " << b << ", rotation " << rot << ", identity frames " << identity0);
+        CHECK((bm.force1[b] - L.force1).norm() <= 1e-9 * fs);
+        CHECK((bm.torque1[b] - L.torque1).norm() <= 1e-9 * ts);
+        CHECK((bm.torque2[b] - L.torque2).norm() <= 1e-9 * ts);
+      }
+    }
+  }
 }

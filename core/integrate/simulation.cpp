@@ -14,14 +14,24 @@ namespace granosim {
 
 namespace {
 
-// Exact exponential map of a rotation vector: the unit quaternion of angle |w|.
+// Exact exponential map of a rotation vector: the unit quaternion of angle |w|,
+// (cos(|w|/2), w · sin(|w|/2)/|w|). Time steps rotate an element by far less than 0.02 rad:
+// there both are Taylor series in |w|² (truncation below 1e-20, exact in double) with no
+// square root or trigonometric call; larger angles take the library functions.
 Quat rotation_quaternion(const Vec3& w) {
-  const double angle = w.norm();
-  if (angle < 1e-300) return Quat::Identity();
+  const double a2 = w.squaredNorm();
+  if (a2 <= 4e-4) {
+    const double h2 = 0.25 * a2;  // (|w|/2)²
+    constexpr double c2 = 1.0 / 2, c4 = 1.0 / 24, c6 = 1.0 / 720, c8 = 1.0 / 40320;
+    constexpr double s3 = 1.0 / 6, s5 = 1.0 / 120, s7 = 1.0 / 5040, s9 = 1.0 / 362880;
+    const double c = 1.0 - h2 * (c2 - h2 * (c4 - h2 * (c6 - h2 * c8)));
+    const double s = 0.5 * (1.0 - h2 * (s3 - h2 * (s5 - h2 * (s7 - h2 * s9))));  // sin(h)/|w|
+    return Quat(c, s * w.x(), s * w.y(), s * w.z());
+  }
+  const double angle = std::sqrt(a2);
   const double half = 0.5 * angle;
-  const Vec3 axis = w / angle;
-  const double s = std::sin(half);
-  return Quat(std::cos(half), s * axis.x(), s * axis.y(), s * axis.z());
+  const double s = std::sin(half) / angle;
+  return Quat(std::cos(half), s * w.x(), s * w.y(), s * w.z());
 }
 
 // Cundall non-viscous ("local") damping: F − α |F| sign(v), per component.
@@ -65,7 +75,9 @@ Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
   }
   position0 = el.position;
   fixed.assign(el.size(), 0);
-  rotation_.resize(el.size(), Mat3::Identity());
+  pose_.resize(el.size());
+  batch_ = BeamBatch(beams, el.orientation);
+  build_gather_plan();
   mean_stress.assign(el.size(), 0.0);
   critical_step.assign(el.size(), -1);
   broken_step.assign(beams.size(), -1);
@@ -85,48 +97,74 @@ Stage* Simulation::add_stage(std::unique_ptr<Stage> s) {
   return stages.back().get();
 }
 
+void Simulation::build_gather_plan() {
+  const std::size_t n = el.size();
+  const std::size_t beams_per_chunk = kChunkBlocks * BeamBatch::kLanes;
+  const std::size_t n_chunks = std::max<std::size_t>(
+      1, (batch_.block_count() + kChunkBlocks - 1) / kChunkBlocks);
+  std::vector<std::uint32_t> last(n, 0);
+  first_chunk_.assign(n, 0);
+  chunk_offset_.assign(n_chunks + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = incidence.offset[i], b = incidence.offset[i + 1];
+    if (a < b) {  // incidence lists are sorted by beam index
+      first_chunk_[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(incidence.beam[a]) / beams_per_chunk);
+      last[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(incidence.beam[b - 1]) / beams_per_chunk);
+    }
+    ++chunk_offset_[last[i] + 1];
+  }
+  for (std::size_t c = 0; c < n_chunks; ++c) chunk_offset_[c + 1] += chunk_offset_[c];
+  chunk_element_.resize(n);
+  std::vector<std::size_t> fill(chunk_offset_.begin(), chunk_offset_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) chunk_element_[fill[last[i]]++] = static_cast<Index>(i);
+}
+
+// Sum of the loads of element i's beams, in the fixed (increasing beam index) order of its
+// incidence list: the same for any thread count (no floating-point atomics).
+void Simulation::gather(std::size_t i) {
+  Vec3 f = Vec3::Zero();
+  Vec3 t = Vec3::Zero();
+  const Vec3* torque[2] = {beams.torque1.data(), beams.torque2.data()};
+  for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
+    const auto b = static_cast<std::size_t>(incidence.beam[k]);
+    const int side = incidence.side[k];
+    // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
+    f += (side == 0 ? 1.0 : -1.0) * beams.force1[b];
+    t += torque[side][b];
+  }
+  el.force[i] = f;
+  el.torque[i] = t;
+}
+
 void Simulation::beam_forces() {
-  const auto n = static_cast<std::int64_t>(el.size());
-  const auto m = static_cast<std::int64_t>(beams.size());
+  const std::size_t n_chunks = chunk_offset_.size() - 1;
+  const std::size_t n_blocks = batch_.block_count();
 #pragma omp parallel
   {
-#pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) rotation_[i] = el.orientation[i].toRotationMatrix();
-#pragma omp for schedule(static)
-    for (std::int64_t b = 0; b < m; ++b) {
-      if (!beams.intact[b]) {
-        beams.force1[b].setZero();
-        beams.torque1[b].setZero();
-        beams.torque2[b].setZero();
-        continue;
-      }
-      const auto i = static_cast<std::size_t>(beams.first[b]);
-      const auto j = static_cast<std::size_t>(beams.second[b]);
-      const BeamLoads L = beam_loads({el.position[i], rotation_[i]},
-                                     {el.position[j], rotation_[j]}, beams.ref[b], beam_material);
-      beams.force1[b] = L.force1;
-      beams.torque1[b] = L.torque1;
-      beams.torque2[b] = L.torque2;
-    }
-    // Gather per element in the fixed (increasing beam index) order of the incidence lists:
-    // the sums are the same for any thread count (no floating-point atomics).
-#pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
-      Vec3 f = Vec3::Zero();
-      Vec3 t = Vec3::Zero();
-      for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
-        const auto b = static_cast<std::size_t>(incidence.beam[k]);
-        if (incidence.side[k] == 0) {
-          f += beams.force1[b];
-          t += beams.torque1[b];
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+#pragma omp single
+    if (deferred_.size() < nt) deferred_.resize(nt);
+    batch_.poses(el, pose_);  // ends with a barrier: every pose is ready
+    // This thread's chunks, in order; an element is gathered as soon as its last beam is
+    // evaluated, unless one of its beams lies in another thread's chunks.
+    const std::size_t c0 = n_chunks * tid / nt, c1 = n_chunks * (tid + 1) / nt;
+    std::vector<Index>& deferred = deferred_[tid];
+    deferred.clear();
+    for (std::size_t c = c0; c < c1; ++c) {
+      batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
+                             beams, beam_material);
+      for (std::size_t k = chunk_offset_[c]; k < chunk_offset_[c + 1]; ++k) {
+        const auto i = static_cast<std::size_t>(chunk_element_[k]);
+        if (first_chunk_[i] >= c0) {
+          gather(i);
         } else {
-          f -= beams.force1[b];
-          t += beams.torque2[b];
+          deferred.push_back(chunk_element_[k]);
         }
       }
-      el.force[i] = f;
-      el.torque[i] = t;
     }
+#pragma omp barrier
+    for (const Index i : deferred) gather(static_cast<std::size_t>(i));
   }
 }
 

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "core/model/beam_batch.hpp"
 #include "core/model/beam_law.hpp"
 #include "core/state/config.hpp"
 #include "core/state/state.hpp"
@@ -108,7 +109,20 @@ class Simulation {
   void beam_forces();  // per-beam loads, then per-element gather
   void kick(double half_dt);
   void drift();
-  std::vector<Mat3> rotation_;  // per element, refreshed before the beam loop
+  std::vector<ElementPose> pose_;  // per element, refreshed before the beam loop
+  BeamBatch batch_;                // beam reference data packed for the vector force loop
+  // Force loop schedule (DESIGN.md 3.3, "forces"): the beams are evaluated in chunks of
+  // kChunkBlocks blocks, and each element is gathered right after the chunk that holds its
+  // last beam, while those beam loads are still in cache. Elements whose beams span two
+  // threads' chunk ranges are gathered after a barrier. Sums are always taken in incidence
+  // order, so the result does not depend on the thread count.
+  static constexpr std::size_t kChunkBlocks = 64;
+  std::vector<std::size_t> chunk_offset_;   // CSR over chunks of the elements ready there
+  std::vector<Index> chunk_element_;
+  std::vector<std::uint32_t> first_chunk_;  // per element: chunk of its first beam
+  std::vector<std::vector<Index>> deferred_;  // per thread
+  void build_gather_plan();
+  void gather(std::size_t i);
   double guard_speed_ = 0.0;
 };
 

@@ -1,0 +1,292 @@
+#include "core/model/beam_batch.hpp"
+
+#include "core/state/error.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+namespace granosim {
+
+namespace {
+
+constexpr int W = BeamBatch::kLanes;
+
+// Same series as detail::atan_ratio_series (atan(t)/t), written out for the vector loop.
+inline double atan_ratio(double t2) {
+  constexpr double c3 = 1.0 / 3.0, c5 = 1.0 / 5.0, c7 = 1.0 / 7.0, c9 = 1.0 / 9.0;
+  return 1.0 - t2 * (c3 - t2 * (c5 - t2 * (c7 - t2 * c9)));
+}
+
+constexpr int kPoseSize = static_cast<int>(sizeof(ElementPose) / sizeof(double));
+static_assert(kPoseSize == 12 && W % 4 == 0);
+
+// out[k][l] = pose[idx[l]][k]: the poses of W elements in lane order.
+inline void transpose_poses(const double* __restrict pose, const Index* idx,
+                            double (*__restrict out)[W]) {
+#if defined(__AVX2__)
+  // 4 × 4 blocks: 4 elements' rows of 4 doubles in, 4 columns out (unpack + lane permute).
+  for (int l = 0; l < W; l += 4) {
+    const double* p0 = pose + kPoseSize * idx[l];
+    const double* p1 = pose + kPoseSize * idx[l + 1];
+    const double* p2 = pose + kPoseSize * idx[l + 2];
+    const double* p3 = pose + kPoseSize * idx[l + 3];
+    for (int c = 0; c < kPoseSize; c += 4) {
+      const __m256d r0 = _mm256_loadu_pd(p0 + c), r1 = _mm256_loadu_pd(p1 + c);
+      const __m256d r2 = _mm256_loadu_pd(p2 + c), r3 = _mm256_loadu_pd(p3 + c);
+      const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+      const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+      _mm256_store_pd(&out[c][l], _mm256_permute2f128_pd(t0, t2, 0x20));
+      _mm256_store_pd(&out[c + 1][l], _mm256_permute2f128_pd(t1, t3, 0x20));
+      _mm256_store_pd(&out[c + 2][l], _mm256_permute2f128_pd(t0, t2, 0x31));
+      _mm256_store_pd(&out[c + 3][l], _mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+  }
+#else
+  for (int l = 0; l < W; ++l)
+    for (int k = 0; k < kPoseSize; ++k) out[k][l] = pose[kPoseSize * idx[l] + k];
+#endif
+}
+
+// Ask for the next block's poses while this one is computed: the second ends of a block's
+// beams are scattered over the element array, beyond the reach of the hardware prefetcher.
+inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
+  for (int l = 0; l < W; ++l) {
+    const double* a = pose + kPoseSize * bk.first[l];
+    const double* b = pose + kPoseSize * bk.second[l];
+    __builtin_prefetch(a);
+    __builtin_prefetch(a + 8);
+    __builtin_prefetch(b);
+    __builtin_prefetch(b + 8);
+  }
+}
+
+// One block of W beams: lanes computed with the small-angle series; exact[l] = 1 where the
+// lane must be recomputed by beam_loads() (angle beyond the series range).
+[[gnu::noinline]] void evaluate_block(const double* __restrict pose, const BeamBatch::Block& bk,
+                    const std::uint8_t* __restrict live, double E, double G,
+                    double* __restrict f1, double* __restrict t1, double* __restrict t2,
+                    std::int64_t* __restrict exact) {
+  // The flags as 64-bit lanes, the width of the doubles: narrower lanes would make the
+  // compiler pick a vector length above W for the whole loop and give up.
+  std::int64_t on_[W];
+  for (int l = 0; l < W; ++l) on_[l] = live[l];
+  // Both ends' poses transposed to lane order, so that the vector loop reads them with
+  // plain vector loads (no element-by-element gathers).
+  alignas(64) double A[kPoseSize][W];
+  alignas(64) double B[kPoseSize][W];
+  transpose_poses(pose, bk.first, A);
+  transpose_poses(pose, bk.second, B);
+  constexpr double pi = std::numbers::pi;
+#pragma omp simd simdlen(8)
+  for (int l = 0; l < W; ++l) {
+    // 1. Chord.
+    const double dx = B[0][l] - A[0][l], dy = B[1][l] - A[1][l], dz = B[2][l] - A[2][l];
+    const double L = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double iL = 1.0 / L;
+    const double nx = dx * iL, ny = dy * iL, nz = dz * iL;
+    // 2. End directions in the world frame and their rotation relative to the chord.
+    const double d1x = bk.n0[0][l], d1y = bk.n0[1][l], d1z = bk.n0[2][l];
+    const double d2x = d1x, d2y = d1y, d2z = d1z;
+    const double e1x = A[3][l] * d1x + A[4][l] * d1y + A[5][l] * d1z;
+    const double e1y = A[6][l] * d1x + A[7][l] * d1y + A[8][l] * d1z;
+    const double e1z = A[9][l] * d1x + A[10][l] * d1y + A[11][l] * d1z;
+    const double e2x = B[3][l] * d2x + B[4][l] * d2y + B[5][l] * d2z;
+    const double e2y = B[6][l] * d2x + B[7][l] * d2y + B[8][l] * d2z;
+    const double e2z = B[9][l] * d2x + B[10][l] * d2y + B[11][l] * d2z;
+    // θ_k = angle(n, e_k) · unit(n × e_k) = (n × e_k) · atan(s/c)/s.
+    const double a1x = ny * e1z - nz * e1y, a1y = nz * e1x - nx * e1z, a1z = nx * e1y - ny * e1x;
+    const double a2x = ny * e2z - nz * e2y, a2y = nz * e2x - nx * e2z, a2z = nx * e2y - ny * e2x;
+    const double s1 = a1x * a1x + a1y * a1y + a1z * a1z;
+    const double s2 = a2x * a2x + a2y * a2y + a2z * a2z;
+    const double c1 = nx * e1x + ny * e1y + nz * e1z;
+    const double c2 = nx * e2x + ny * e2y + nz * e2z;
+    const double ic1 = 1.0 / c1, ic2 = 1.0 / c2;
+    const double g1 = atan_ratio(s1 * (ic1 * ic1)) * ic1;
+    const double g2 = atan_ratio(s2 * (ic2 * ic2)) * ic2;
+    const bool ok1 = (c1 > 0.0) & (s1 <= 1e-4 * c1 * c1);
+    const bool ok2 = (c2 > 0.0) & (s2 <= 1e-4 * c2 * c2);
+    const double th1x = a1x * g1, th1y = a1y * g1, th1z = a1z * g1;
+    const double th2x = a2x * g2, th2y = a2y * g2, th2z = a2z * g2;
+    // 3. Twist: angle between the reference perpendiculars projected on the plane ⊥ n.
+    const double q1x = bk.t0[0][l], q1y = bk.t0[1][l], q1z = bk.t0[2][l];
+    const double q2x = q1x, q2y = q1y, q2z = q1z;
+    const double p1x = A[3][l] * q1x + A[4][l] * q1y + A[5][l] * q1z;
+    const double p1y = A[6][l] * q1x + A[7][l] * q1y + A[8][l] * q1z;
+    const double p1z = A[9][l] * q1x + A[10][l] * q1y + A[11][l] * q1z;
+    const double p2x = B[3][l] * q2x + B[4][l] * q2y + B[5][l] * q2z;
+    const double p2y = B[6][l] * q2x + B[7][l] * q2y + B[8][l] * q2z;
+    const double p2z = B[9][l] * q2x + B[10][l] * q2y + B[11][l] * q2z;
+    const double pn1 = p1x * nx + p1y * ny + p1z * nz;
+    const double pn2 = p2x * nx + p2y * ny + p2z * nz;
+    const double u1x = p1x - pn1 * nx, u1y = p1y - pn1 * ny, u1z = p1z - pn1 * nz;
+    const double u2x = p2x - pn2 * nx, u2y = p2y - pn2 * ny, u2z = p2z - pn2 * nz;
+    const double vx = u1y * u2z - u1z * u2y, vy = u1z * u2x - u1x * u2z, vz = u1x * u2y - u1y * u2x;
+    const double ys = nx * vx + ny * vy + nz * vz;
+    const double xs = u1x * u2x + u1y * u2y + u1z * u2z;
+    const double tt = ys / xs;
+    const double psi = tt * atan_ratio(tt * tt);
+    const bool okp = (xs > 0.0) & (std::abs(ys) <= 0.01 * xs);
+    // 4. Internal loads.
+    const double r = bk.radius[l];
+    const double L0 = bk.length0[l];
+    const double iL0 = 1.0 / L0;
+    const double r2 = r * r;
+    const double EA = E * pi * r2;
+    const double kb = 0.5 * E * pi * r2 * r2 * iL0;  // 2EI/L0, I = πr⁴/4
+    const double N = EA * ((L - L0) * iL0);
+    const double Mt = 0.5 * G * pi * r2 * r2 * psi * iL0;  // GJψ/L0, J = πr⁴/2
+    const double m1x = kb * (2.0 * th1x + th2x), m1y = kb * (2.0 * th1y + th2y),
+                 m1z = kb * (2.0 * th1z + th2z);
+    const double m2x = kb * (th1x + 2.0 * th2x), m2y = kb * (th1y + 2.0 * th2y),
+                 m2z = kb * (th1z + 2.0 * th2z);
+    const double sx = m1x + m2x, sy = m1y + m2y, sz = m1z + m2z;
+    // 5. Loads on the elements; zero for a broken beam (select: no NaN from its geometry).
+    const bool on = on_[l] != 0;
+    const double f1x = N * nx + (ny * sz - nz * sy) * iL;
+    const double f1y = N * ny + (nz * sx - nx * sz) * iL;
+    const double f1z = N * nz + (nx * sy - ny * sx) * iL;
+    f1[3 * l + 0] = on ? f1x : 0.0;
+    f1[3 * l + 1] = on ? f1y : 0.0;
+    f1[3 * l + 2] = on ? f1z : 0.0;
+    t1[3 * l + 0] = on ? Mt * nx - m1x : 0.0;
+    t1[3 * l + 1] = on ? Mt * ny - m1y : 0.0;
+    t1[3 * l + 2] = on ? Mt * nz - m1z : 0.0;
+    t2[3 * l + 0] = on ? -m2x - Mt * nx : 0.0;
+    t2[3 * l + 1] = on ? -m2y - Mt * ny : 0.0;
+    t2[3 * l + 2] = on ? -m2z - Mt * nz : 0.0;
+    exact[l] = static_cast<std::int64_t>(on & !(ok1 & ok2 & okp));
+  }
+}
+
+BeamRef ref_of(const BeamBatch::Block& bk, int l) {
+  BeamRef ref;
+  ref.length0 = bk.length0[l];
+  ref.radius = bk.radius[l];
+  for (int k = 0; k < 3; ++k) {
+    ref.dir1[k] = ref.dir2[k] = bk.n0[k][l];
+    ref.perp1[k] = ref.perp2[k] = bk.t0[k][l];
+  }
+  return ref;
+}
+
+BeamEnd end_of(const ElementPose& p) {
+  BeamEnd e;
+  e.position = Vec3(p.x[0], p.x[1], p.x[2]);
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) e.rotation(a, c) = p.r[3 * a + c];
+  return e;
+}
+
+}  // namespace
+
+BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation) {
+  n_beams_ = beams.size();
+  bool identity = true;
+  for (const Quat& q : orientation) identity = identity && q.coeffs() == Quat::Identity().coeffs();
+  if (!identity) {
+    inverse0_.resize(orientation.size());
+    for (std::size_t i = 0; i < orientation.size(); ++i) inverse0_[i] = orientation[i].conjugate();
+  }
+  blocks_.resize((n_beams_ + W - 1) / W);
+  for (std::size_t b = 0; b < n_beams_; ++b) {
+    Block& bk = blocks_[b / W];
+    const auto l = static_cast<int>(b % W);
+    const BeamRef& ref = beams.ref[b];
+    const auto i = static_cast<std::size_t>(beams.first[b]);
+    const auto j = static_cast<std::size_t>(beams.second[b]);
+    Vec3 n0 = ref.dir1, t0 = ref.perp1;
+    if (!identity) {
+      n0 = orientation[i] * ref.dir1;
+      t0 = orientation[i] * ref.perp1;
+      const Vec3 n0j = orientation[j] * ref.dir2;
+      const Vec3 t0j = orientation[j] * ref.perp2;
+      GRANOSIM_CHECK((n0 - n0j).norm() <= 1e-12 && (t0 - t0j).norm() <= 1e-12,
+                     "beam " + std::to_string(b) +
+                         ": its ends disagree on the reference chord in the initial state "
+                         "(beams must be created stress-free)");
+    } else {
+      GRANOSIM_CHECK((ref.dir1 - ref.dir2).norm() <= 1e-12 && (ref.perp1 - ref.perp2).norm() <= 1e-12,
+                     "beam " + std::to_string(b) +
+                         ": its ends disagree on the reference chord in the initial state "
+                         "(beams must be created stress-free)");
+    }
+    bk.length0[l] = ref.length0;
+    bk.radius[l] = ref.radius;
+    for (int c = 0; c < 3; ++c) {
+      bk.n0[c][l] = n0[c];
+      bk.t0[c][l] = t0[c];
+    }
+    bk.first[l] = beams.first[b];
+    bk.second[l] = beams.second[b];
+  }
+}
+
+void BeamBatch::poses(const Elements& el, std::vector<ElementPose>& pose) const {
+  const auto n = static_cast<std::int64_t>(el.size());
+  if (inverse0_.empty()) {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      pose[u] = pose_of(el.position[u], el.orientation[u]);
+    }
+  } else {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      pose[u] = pose_of(el.position[u], el.orientation[u] * inverse0_[u]);
+    }
+  }
+}
+
+void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
+                                const std::vector<ElementPose>& pose, Beams& beams,
+                                const BeamMaterial& mat) const {
+  if (k0 >= k1) return;
+  const double* P = pose[0].x;
+  double* f1 = beams.force1.data()->data();
+  double* t1 = beams.torque1.data()->data();
+  double* t2 = beams.torque2.data()->data();
+  const auto scalar = [&](const Block& bk, int l, std::size_t b) {
+    if (!beams.intact[b]) {
+      beams.force1[b].setZero();
+      beams.torque1[b].setZero();
+      beams.torque2[b].setZero();
+      return;
+    }
+    const BeamLoads L =
+        beam_loads(end_of(pose[static_cast<std::size_t>(bk.first[l])]),
+                   end_of(pose[static_cast<std::size_t>(bk.second[l])]), ref_of(bk, l), mat);
+    beams.force1[b] = L.force1;
+    beams.torque1[b] = L.torque1;
+    beams.torque2[b] = L.torque2;
+  };
+  for (std::size_t k = k0; k < k1; ++k) {
+    const Block& bk = blocks_[k];
+    const std::size_t b0 = k * W;
+    if (b0 + W > n_beams_) {  // the partial last block: the reference law lane by lane
+      for (std::size_t b = b0; b < n_beams_; ++b) scalar(bk, static_cast<int>(b - b0), b);
+      continue;
+    }
+    if (k + 1 < k1) prefetch_poses(P, blocks_[k + 1]);
+    std::int64_t exact[W];
+    evaluate_block(P, bk, beams.intact.data() + b0, mat.young_modulus, mat.shear_modulus,
+                   f1 + 3 * b0, t1 + 3 * b0, t2 + 3 * b0, exact);
+    for (int l = 0; l < W; ++l)
+      if (exact[l]) scalar(bk, l, b0 + static_cast<std::size_t>(l));
+  }
+}
+
+void BeamBatch::evaluate(const std::vector<ElementPose>& pose, Beams& beams,
+                         const BeamMaterial& mat) const {
+  const auto nb = static_cast<std::int64_t>(blocks_.size());
+#pragma omp for schedule(static)
+  for (std::int64_t k = 0; k < nb; ++k)
+    evaluate_blocks(static_cast<std::size_t>(k), static_cast<std::size_t>(k) + 1, pose, beams, mat);
+}
+
+}  // namespace granosim

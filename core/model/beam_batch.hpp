@@ -1,0 +1,78 @@
+// The beam law of beam_law.hpp for many beams at once, laid out for SIMD (the force loop).
+//
+// beam_loads() is the reference: readable, one beam, every internal quantity. This file
+// evaluates the same equations (DESIGN.md 3.2, steps 1–5) on blocks of kLanes beams whose
+// reference data are stored lane by lane (array of structs of arrays), so that the compiler
+// turns the per-lane loop into vector instructions. The small-angle series of beam_loads()
+// is the vector path; a beam whose end rotation or twist leaves the series range (above
+// 0.01 rad) is recomputed by beam_loads() itself, so results agree with the reference to
+// round-off for every angle (tests/test_beam.cpp checks it).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/model/beam_law.hpp"
+#include "core/state/state.hpp"
+
+namespace granosim {
+
+// Position and body→world rotation (row-major) of one element, refreshed once per step.
+struct alignas(32) ElementPose {
+  double x[3];
+  double r[9];
+};
+
+class BeamBatch {
+ public:
+  static constexpr int kLanes = 8;
+
+  // Reference data in the world frame of the reference state (the state the beams were
+  // created in, stress-free): there both ends see the same chord n0 and perpendicular t0
+  // (DESIGN.md 3.2: dir_k = R_k0ᵀ n0, perp_k = R_k0ᵀ t0), so one copy per beam suffices and
+  // the element rotation used is R_k R_k0ᵀ. 64 bytes per beam instead of 112.
+  struct alignas(64) Block {
+    double length0[kLanes];
+    double radius[kLanes];
+    double n0[3][kLanes];
+    double t0[3][kLanes];
+    Index first[kLanes];
+    Index second[kLanes];
+  };
+
+  BeamBatch() = default;
+  // Packs the reference data of every beam; `orientation` is the elements' orientation in
+  // the state the beams' reference data refer to (the initial state). Throws an internal
+  // error if a beam's two ends disagree on n0 or t0 there (a beam not created stress-free).
+  BeamBatch(const Beams& beams, const std::vector<Quat>& orientation);
+
+  // Pose of every element for evaluate(): position and R_k R_k0ᵀ. Work-shared: call inside
+  // an OpenMP parallel region.
+  void poses(const Elements& el, std::vector<ElementPose>& pose) const;
+
+  // Loads of every beam from the element poses: beams.force1/torque1/torque2, zero for
+  // broken beams. Call inside an OpenMP parallel region (work-shared over blocks).
+  void evaluate(const std::vector<ElementPose>& pose, Beams& beams,
+                const BeamMaterial& mat) const;
+  // The same for the beams of blocks [k0, k1) only, on the calling thread.
+  void evaluate_blocks(std::size_t k0, std::size_t k1, const std::vector<ElementPose>& pose,
+                       Beams& beams, const BeamMaterial& mat) const;
+  std::size_t block_count() const { return blocks_.size(); }
+
+ private:
+  std::vector<Block> blocks_;     // beams [kLanes·k, kLanes·(k+1)); the last may be partial
+  std::size_t n_beams_ = 0;
+  std::vector<Quat> inverse0_;    // R_k0ᵀ as quaternions; empty when every R_k0 = I
+};
+
+// Pose of element i from its position and orientation.
+inline ElementPose pose_of(const Vec3& x, const Quat& q) {
+  const Mat3 r = q.toRotationMatrix();
+  ElementPose p;
+  for (int k = 0; k < 3; ++k) p.x[k] = x[k];
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) p.r[3 * a + c] = r(a, c);
+  return p;
+}
+
+}  // namespace granosim
