@@ -38,7 +38,8 @@ Quat rotation_quaternion(const Vec3& w) {
 inline Vec3 local_damping(const Vec3& f, const Vec3& v, double alpha) {
   Vec3 out;
   for (int k = 0; k < 3; ++k) {
-    const double sv = (v[k] > 0.0) ? 1.0 : ((v[k] < 0.0) ? -1.0 : 0.0);
+    // sign(v) without branches (velocity signs are unpredictable in a vibrating sample).
+    const double sv = static_cast<double>(v[k] > 0.0) - static_cast<double>(v[k] < 0.0);
     out[k] = f[k] - alpha * std::abs(f[k]) * sv;
   }
   return out;
@@ -94,6 +95,7 @@ Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
 
 Stage* Simulation::add_stage(std::unique_ptr<Stage> s) {
   stages.push_back(std::move(s));
+  stages.back()->attached(*this);
   return stages.back().get();
 }
 
@@ -125,12 +127,31 @@ void Simulation::gather(std::size_t i) {
   Vec3 f = Vec3::Zero();
   Vec3 t = Vec3::Zero();
   const Vec3* torque[2] = {beams.torque1.data(), beams.torque2.data()};
-  for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
-    const auto b = static_cast<std::size_t>(incidence.beam[k]);
-    const int side = incidence.side[k];
-    // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
-    f += (side == 0 ? 1.0 : -1.0) * beams.force1[b];
-    t += torque[side][b];
+  const std::size_t k0 = incidence.offset[i], k1 = incidence.offset[i + 1];
+  if (!compute_virial) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const auto b = static_cast<std::size_t>(incidence.beam[k]);
+      const int side = incidence.side[k];
+      // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
+      f += (side == 0 ? 1.0 : -1.0) * beams.force1[b];
+      t += torque[side][b];
+    }
+  } else {
+    // With r · f summed as detail::virial_trace does: d_b = x_second − x_first from this end.
+    const Vec3 xi = el.position[i];
+    double s = 0.0;
+    for (std::size_t k = k0; k < k1; ++k) {
+      const auto b = static_cast<std::size_t>(incidence.beam[k]);
+      const int side = incidence.side[k];
+      const Vec3 f1 = beams.force1[b];
+      f += (side == 0 ? 1.0 : -1.0) * f1;
+      t += torque[side][b];
+      if (!beams.intact[b]) continue;
+      const Vec3 d = side == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - xi)
+                               : Vec3(xi - el.position[static_cast<std::size_t>(beams.first[b])]);
+      s += d.dot(f1);
+    }
+    virial[i] = s;
   }
   el.force[i] = f;
   el.torque[i] = t;
@@ -144,7 +165,10 @@ void Simulation::beam_forces() {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     const auto tid = static_cast<std::size_t>(omp_get_thread_num());
 #pragma omp single
-    if (deferred_.size() < nt) deferred_.resize(nt);
+    {
+      if (deferred_.size() < nt) deferred_.resize(nt);
+      if (compute_virial) virial.resize(el.size());
+    }
     batch_.poses(el, pose_);  // ends with a barrier: every pose is ready
     // This thread's chunks, in order; an element is gathered as soon as its last beam is
     // evaluated, unless one of its beams lies in another thread's chunks.

@@ -32,6 +32,8 @@ class Stage {
  public:
   virtual ~Stage() = default;
   virtual std::string name() const = 0;
+  // Called once by Simulation::add_stage: a stage may ask for optional loop outputs here.
+  virtual void attached(Simulation&) {}
   virtual void prescribe(Simulation&) {}
   virtual void add_forces(Simulation&) {}
   virtual void after_forces(Simulation&) {}
@@ -73,6 +75,11 @@ class Simulation {
   std::vector<double> mean_stress;          // Pa, tr(σ_i)/3 per element (hydrostatic)
   std::vector<std::int64_t> critical_step;  // step at which element became critical, −1
   std::vector<std::int64_t> broken_step;    // per beam: step at which it broke, −1
+  // Σ_j r_ij · f_ij over the intact beams of each element (N·m), summed by the force loop's
+  // gather in incidence order when compute_virial is set (the hydrostatic criterion sets it;
+  // the same operations and order as detail::virial_trace, so the same bits).
+  bool compute_virial = false;
+  std::vector<double> virial;
 
   // ---- stages ----
   std::vector<std::unique_ptr<Stage>> stages;

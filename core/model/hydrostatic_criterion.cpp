@@ -11,6 +11,8 @@ HydrostaticCriterion::HydrostaticCriterion(double threshold, StressVolume volume
   GRANOSIM_CHECK(threshold > 0.0, "hydrostatic threshold must be positive");
 }
 
+void HydrostaticCriterion::attached(Simulation& sim) { sim.compute_virial = true; }
+
 void HydrostaticCriterion::after_forces(Simulation& sim) {
   const auto n = static_cast<std::int64_t>(sim.el.size());
   const double rho = sim.config.material.density;
@@ -19,6 +21,8 @@ void HydrostaticCriterion::after_forces(Simulation& sim) {
   const std::vector<double>& mass = sim.el.mass;
   const std::vector<double>& radius = sim.el.radius;
   std::vector<double>& ms = sim.mean_stress;
+  GRANOSIM_CHECK(sim.compute_virial && sim.virial.size() == sim.el.size(),
+                 "hydrostatic criterion: the force loop did not sum the virial");
   const std::vector<std::int64_t>& crit = sim.critical_step;
 
   // 1. Mean stress of every element on this step's state (eq. 2, trace only: tr sym(r⊗f) =
@@ -28,7 +32,7 @@ void HydrostaticCriterion::after_forces(Simulation& sim) {
   for (std::int64_t i = 0; i < n; ++i) {
     const auto u = static_cast<std::size_t>(i);
     const double s =
-        detail::virial_trace(sim, u) * detail::inverse_six_volume(mass[u], radius[u], rho, vol);
+        sim.virial[u] * detail::inverse_six_volume(mass[u], radius[u], rho, vol);
     ms[u] = s;
     if (s >= thr && crit[u] < 0) found = 1;
   }

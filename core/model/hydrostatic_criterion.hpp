@@ -24,6 +24,7 @@ class HydrostaticCriterion : public FailureStage {
   CriterionKind criterion() const override { return CriterionKind::hydrostatic; }
   double threshold() const override { return threshold_; }
   StressVolume volume() const { return volume_; }
+  void attached(Simulation& sim) override;  // asks the force loop for the virial
   void after_forces(Simulation& sim) override;
 
  private:
