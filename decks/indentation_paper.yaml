@@ -10,9 +10,10 @@
 # within 10 % in the quick scene's sweep (scripts/sweep_indentation; see the quick deck).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
-# 0.38 um). Measured (granosim 0.1.0, seed 1): 26 258 steps to ruin; P_f^min 36 mN,
-# P_f^max 214 mN; cone at P_f^max 27 +- 9 deg (sector mean; median 30 deg), surface diameter
-# 11.8 um; 51 ns per bond-step on 2 threads, so about 13 min in all on 2 idle cores.
+# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 322 steps to
+# ruin; P_f^min 36 mN, P_f^max 214 mN; cone at P_f^max 27 +- 9 deg (sector mean; median
+# 30 deg), length 14.8 um, surface diameter 11.8 um; 31 ns per bond-step on 2 threads,
+# 429 s in all (7.1 min, sample build included) on 2 idle cores.
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)

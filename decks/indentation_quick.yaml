@@ -11,8 +11,8 @@
 # while the cone is still growing.
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 440 steps to ruin, 72 s on
-# 2 threads (load average 1.5). scripts/sweep_indentation on this deck: the elastic load is
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 367 steps to ruin, a 77 s
+# time loop on 1 thread (another run on the other core). scripts/sweep_indentation on this deck: the elastic load is
 # rate independent (3 m/s within 0.2 % of 1 m/s at equal travel, 10 m/s within 1.1 %), and
 # so are P_f^min (26.0-26.3 mN at 1, 3 and 10 m/s) and the cone angle (within 2 deg), but
 # P_f^max grows with the speed: 135.6 mN at 1 m/s, 146.6 at 3 (+8 %), 200.9 at 10 (+48 %).
