@@ -348,6 +348,7 @@ RunResult Simulation::run() {
         if (el_s >= 1.0) {
           double frac = static_cast<double>(step) / static_cast<double>(stop.max_steps);
           if (std::isfinite(stop.max_time)) frac = std::max(frac, time / stop.max_time);
+          for (const auto& s : stages) frac = std::max(frac, s->progress(*this));
           on_progress(*this, std::min(frac, 1.0),
                       static_cast<double>(step - last_progress_step) / el_s);
           last_progress = now;

@@ -40,6 +40,9 @@ class Stage {
   virtual void constrain(Simulation&) {}
   // Return true to end the run; reason is reported in the summary.
   virtual bool wants_stop(const Simulation&, std::string& /*reason*/) { return false; }
+  // How far this stage's own stop condition is (0..1, e.g. indenter travel / max travel),
+  // or a negative value if it has none; the progress line shows the largest fraction.
+  virtual double progress(const Simulation&) const { return -1.0; }
 };
 
 struct RunResult {

@@ -116,6 +116,12 @@ void IndenterStage::sync(const Simulation& sim) {
   }
 }
 
+double IndenterStage::progress(const Simulation& sim) const {
+  const double travel = start_.y() - centre_.y();
+  const double max_travel = sim.config.stop.max_travel;
+  return std::isfinite(max_travel) && max_travel > 0.0 ? travel / max_travel : -1.0;
+}
+
 bool IndenterStage::wants_stop(const Simulation& sim, std::string& reason) {
   sync(sim);
   const auto& stop = sim.config.stop;

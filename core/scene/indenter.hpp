@@ -48,6 +48,8 @@ class IndenterStage : public Stage {
   // Stops at stop.max_travel, or on ruin: stop.ruin_fraction > 0, cracking started (a
   // critical element or a broken beam) and P < ruin_fraction × peak P.
   bool wants_stop(const Simulation& sim, std::string& reason) override;
+  // Travel / stop.max_travel (a run that ends on ruin stops before 1).
+  double progress(const Simulation& sim) const override;
 
   const IndenterSpec& spec() const { return spec_; }
   const Vec3& centre() const { return centre_; }
