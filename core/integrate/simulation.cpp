@@ -198,64 +198,75 @@ void Simulation::compute_forces() {
   for (auto& s : stages) s->after_forces(*this);
 }
 
+// Half kick of element i: v += h F/m, ω += h T/I with the damped loads and fixed components.
+inline void Simulation::kick_one(std::size_t i, double h, bool local, double alpha) {
+  const std::uint8_t mask = fixed[i];
+  if (mask == kFixAll) return;
+  Vec3 f = el.force[i];
+  Vec3 t = el.torque[i];
+  if (local) {
+    f = local_damping(f, el.velocity[i], alpha);
+    t = local_damping(t, el.angular_velocity[i], alpha);
+  }
+  Vec3& v = el.velocity[i];
+  Vec3& w = el.angular_velocity[i];
+  v += (h / el.mass[i]) * f;
+  w += (h / el.inertia[i]) * t;
+  for (int k = 0; k < 3; ++k) {
+    if (mask & (1u << k)) v[k] = 0.0;
+    if (mask & (8u << k)) w[k] = 0.0;
+  }
+}
+
+// Drift of element i over dt. Damped velocity Verlet (DESIGN.md 3.3): x += dt v + β dt²/2 a;
+// v already holds v + dt/2 a, so the extra term is (β − 1) dt²/2 a (0 for β = 1).
+inline void Simulation::drift_one(std::size_t i, double extra) {
+  const std::uint8_t mask = fixed[i];
+  if (mask == kFixAll) return;
+  const double h = dt;
+  Vec3 dx = h * el.velocity[i];
+  Vec3 dw = h * el.angular_velocity[i];
+  if (extra != 0.0) {
+    dx += (extra / el.mass[i]) * el.force[i];
+    dw += (extra / el.inertia[i]) * el.torque[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (mask & (1u << k)) dx[k] = 0.0;
+    if (mask & (8u << k)) dw[k] = 0.0;
+  }
+  el.position[i] += dx;
+  // q ← exp(ω dt / 2) ⊗ q (quaternion exponential of the half rotation vector), renormalised.
+  Quat q = rotation_quaternion(dw) * el.orientation[i];
+  q.normalize();
+  el.orientation[i] = q;
+}
+
 void Simulation::kick(double h) {
+  const auto n = static_cast<std::int64_t>(el.size());
+  const bool local = config.integrator.damping == DampingKind::local;
+  const double alpha = config.integrator.alpha;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) kick_one(static_cast<std::size_t>(i), h, local, alpha);
+}
+
+// Steps 1 and 2 in one pass over the elements (nothing acts between them): the same
+// operations per element as kick() then a drift, with one sweep of the element arrays.
+void Simulation::kick_drift(double h) {
   const auto n = static_cast<std::int64_t>(el.size());
   const auto& in = config.integrator;
   const bool local = in.damping == DampingKind::local;
   const double alpha = in.alpha;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const std::uint8_t mask = fixed[i];
-    if (mask == kFixAll) continue;
-    Vec3 f = el.force[i];
-    Vec3 t = el.torque[i];
-    if (local) {
-      f = local_damping(f, el.velocity[i], alpha);
-      t = local_damping(t, el.angular_velocity[i], alpha);
-    }
-    Vec3& v = el.velocity[i];
-    Vec3& w = el.angular_velocity[i];
-    v += (h / el.mass[i]) * f;
-    w += (h / el.inertia[i]) * t;
-    for (int k = 0; k < 3; ++k) {
-      if (mask & (1u << k)) v[k] = 0.0;
-      if (mask & (8u << k)) w[k] = 0.0;
-    }
-  }
-}
-
-void Simulation::drift() {
-  const auto n = static_cast<std::int64_t>(el.size());
-  const auto& in = config.integrator;
-  // Damped velocity Verlet (DESIGN.md 3.3): x += dt v + β dt²/2 a; v already holds
-  // v + dt/2 a, so the extra term is (β − 1) dt²/2 a. β = 1 is plain velocity Verlet.
   const double extra = (in.damping == DampingKind::beta) ? (in.beta - 1.0) * 0.5 * dt * dt : 0.0;
-  const double h = dt;
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::uint8_t mask = fixed[i];
-    if (mask == kFixAll) continue;
-    Vec3 dx = h * el.velocity[i];
-    Vec3 dw = h * el.angular_velocity[i];
-    if (extra != 0.0) {
-      dx += (extra / el.mass[i]) * el.force[i];
-      dw += (extra / el.inertia[i]) * el.torque[i];
-    }
-    for (int k = 0; k < 3; ++k) {
-      if (mask & (1u << k)) dx[k] = 0.0;
-      if (mask & (8u << k)) dw[k] = 0.0;
-    }
-    el.position[i] += dx;
-    // q ← exp(ω dt / 2) ⊗ q (quaternion exponential of the half rotation vector), renormalised.
-    Quat q = rotation_quaternion(dw) * el.orientation[i];
-    q.normalize();
-    el.orientation[i] = q;
+    const auto u = static_cast<std::size_t>(i);
+    kick_one(u, h, local, alpha);
+    drift_one(u, extra);
   }
 }
 
 void Simulation::advance() {
-  kick(0.5 * dt);
-  drift();
+  kick_drift(0.5 * dt);
   time += dt;
   ++step;
   for (auto& s : stages) s->prescribe(*this);

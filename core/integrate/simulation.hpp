@@ -118,7 +118,9 @@ class Simulation {
  private:
   void beam_forces();  // per-beam loads, then per-element gather
   void kick(double half_dt);
-  void drift();
+  void kick_drift(double half_dt);  // kick(half_dt), then the drift over dt
+  void kick_one(std::size_t i, double h, bool local, double alpha);
+  void drift_one(std::size_t i, double extra);
   std::vector<ElementPose> pose_;  // per element, refreshed before the beam loop
   BeamBatch batch_;                // beam reference data packed for the vector force loop
   // Force loop schedule (DESIGN.md 3.3, "forces"): the beams are evaluated in chunks of
