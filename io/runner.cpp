@@ -80,6 +80,26 @@ void report_to_summary(Summary& s, const std::string& prefix, const SampleReport
   s.set(prefix + ".surface_fraction", r.surface_fraction);
 }
 
+// The geometric criteria of a random close packing (core/sample criteria_misses); other
+// sources (lattices, lists, files) have no packing target.
+std::vector<std::string> sample_criteria_misses(const SampleSpec& spec, const SampleReport& r) {
+  if (spec.source != SampleSource::random) return {};
+  return criteria_misses(r, spec.volume_fraction);
+}
+
+void criteria_to_summary(Summary& s, const std::vector<std::string>& misses) {
+  s.set("sample.criteria_met", misses.empty());
+  std::string text;
+  for (const auto& m : misses) text += (text.empty() ? "" : "; ") + m;
+  if (!misses.empty()) s.set("sample.criteria_misses", text);
+}
+
+// A warning on stderr per criterion missed: the run goes on, but the sample is not one the
+// calibrated parameters are known to transfer to (paper section 2.2).
+void warn_criteria(const std::vector<std::string>& misses) {
+  for (const auto& m : misses) std::cerr << "granosim: warning: sample misses a geometric criterion: " << m << "\n";
+}
+
 void print_report(std::ostream& os, const SampleReport& r) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
@@ -190,6 +210,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   std::cout << "granosim " << GRANOSIM_VERSION << ": " << deck_path
             << (config.title.empty() ? "" : " (" + config.title + ")") << "\n";
   print_report(std::cout, sample.report);
+  const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
+  warn_criteria(misses);
   std::printf("time step %.4g s (%s; stability estimate sqrt(m/k) = %.4g s, ratio %.3f), "
               "%lld steps max, %d threads, output in %s\n",
               sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
@@ -212,6 +234,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("deck", deck_path);
   summary.set("title", config.title);
   report_to_summary(summary, "sample", sample.report);
+  criteria_to_summary(summary, misses);
   summary.set("run.time_step_s", sim.dt);
   summary.set("run.stability_estimate_s", sim.dt_stable);
   summary.set("run.threads", static_cast<std::int64_t>(threads));
@@ -287,9 +310,12 @@ int sample_config(const RunConfig& config, const std::string& deck_path, const R
   Summary summary;
   summary.set("deck", deck_path);
   report_to_summary(summary, "sample", sample.report);
+  const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
+  criteria_to_summary(summary, misses);
   summary.set("sample.build_time_s", build_s);
   summary.write((fs::path(dir) / "summary.yaml").string());
   print_report(std::cout, sample.report);
+  warn_criteria(misses);
   std::printf("built in %.2f s; saved %s\n", build_s, path.c_str());
   return 0;
 }

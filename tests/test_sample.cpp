@@ -512,3 +512,19 @@ TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]
   std::fflush(stdout);
   CHECK(s80.report.elements == 80000);
 }
+
+TEST_CASE("sample: the geometric criteria name what a packing misses", "[sample]") {
+  SampleReport r;
+  r.radius_mean = 1e-6;
+  r.volume_fraction = 0.625;
+  r.mean_overlap = 0.004e-6;  // 0.4 % of r̄
+  CHECK(criteria_misses(r, 0.63).empty());
+  r.mean_overlap = 0.013e-6;  // 1.3 %: a jammed small cube
+  auto m = criteria_misses(r, 0.63);
+  REQUIRE(m.size() == 1);
+  CHECK(m[0].find("mean overlap 1.30 %") != std::string::npos);
+  r.volume_fraction = 0.615;  // 0.015 below the target
+  m = criteria_misses(r, 0.63);
+  REQUIRE(m.size() == 2);
+  CHECK(m[0].find("volume fraction 0.6150") != std::string::npos);
+}

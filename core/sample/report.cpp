@@ -2,6 +2,7 @@
 // volume fraction, cardinal number, isotropy).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <numbers>
 #include <numeric>
@@ -178,6 +179,24 @@ void compute_report(Sample& s) {
     for (const Vec3& p : s.position) surface += s.shape.contains(p, 2.0 * r.radius_mean) ? 0 : 1;
     r.surface_fraction = static_cast<double>(surface) / dn;
   }
+}
+
+std::vector<std::string> criteria_misses(const SampleReport& r, double target_fraction) {
+  std::vector<std::string> out;
+  char buf[256];
+  if (std::abs(r.volume_fraction - target_fraction) > kFractionTolerance) {
+    std::snprintf(buf, sizeof buf, "volume fraction %.4f is not within %.2f of the target %.4f",
+                  r.volume_fraction, kFractionTolerance, target_fraction);
+    out.emplace_back(buf);
+  }
+  if (r.radius_mean > 0.0 && r.mean_overlap > kOverlapLimit * r.radius_mean) {
+    std::snprintf(buf, sizeof buf,
+                  "mean overlap %.2f %% of the mean radius is above %.1f %% (a sample this "
+                  "small jams below the target fraction; more elements lower it)",
+                  100.0 * r.mean_overlap / r.radius_mean, 100.0 * kOverlapLimit);
+    out.emplace_back(buf);
+  }
+  return out;
 }
 
 }  // namespace granosim

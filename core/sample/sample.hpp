@@ -63,6 +63,14 @@ void sort_spatially(Sample& s);
 // Fill s.report from the sample as it is (report.dropped_edges is kept: bond_delaunay sets it).
 void compute_report(Sample& s);
 
+// The geometric criteria a random close packing must meet (DESIGN.md 3.1): volume fraction
+// within kFractionTolerance of the target and mean overlap of touching pairs below
+// kOverlapLimit × mean radius. One sentence per criterion missed; empty when all hold.
+// (Small samples can miss them: their frictionless faces lower the attainable fraction.)
+constexpr double kFractionTolerance = 0.01;
+constexpr double kOverlapLimit = 0.005;
+std::vector<std::string> criteria_misses(const SampleReport& r, double target_fraction);
+
 // Throws UserError (naming sample.size, sample.radius or sample.length) unless the shape has
 // positive finite dimensions.
 void validate_shape(const ShapeSpec& shape);
