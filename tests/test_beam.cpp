@@ -240,7 +240,7 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
       std::vector<ElementPose> pose(n);
       const BeamMaterial mat = BeamMaterial::from(kE, kNu);
       batch.poses(el, pose);
-      batch.evaluate(pose, bm, mat);
+      batch.evaluate_blocks(0, batch.block_count(), pose, bm, mat);
       for (std::size_t b = 0; b < m; ++b) {
         const auto i = static_cast<std::size_t>(bm.first[b]);
         const auto j = static_cast<std::size_t>(bm.second[b]);

@@ -124,37 +124,37 @@ void Simulation::build_gather_plan() {
 // Sum of the loads of element i's beams, in the fixed (increasing beam index) order of its
 // incidence list: the same for any thread count (no floating-point atomics).
 void Simulation::gather(std::size_t i) {
+  if (compute_virial) {
+    gather_loads<true>(i);
+  } else {
+    gather_loads<false>(i);
+  }
+}
+
+// One body for both: the virial terms compile away when Virial is false.
+template <bool Virial>
+void Simulation::gather_loads(std::size_t i) {
   Vec3 f = Vec3::Zero();
   Vec3 t = Vec3::Zero();
+  double s = 0.0;
+  const Vec3 xi = el.position[i];
   const Vec3* torque[2] = {beams.torque1.data(), beams.torque2.data()};
-  const std::size_t k0 = incidence.offset[i], k1 = incidence.offset[i + 1];
-  if (!compute_virial) {
-    for (std::size_t k = k0; k < k1; ++k) {
-      const auto b = static_cast<std::size_t>(incidence.beam[k]);
-      const int side = incidence.side[k];
-      // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
-      f += (side == 0 ? 1.0 : -1.0) * beams.force1[b];
-      t += torque[side][b];
-    }
-  } else {
-    // With r · f summed as detail::virial_trace does: d_b = x_second − x_first from this end.
-    const Vec3 xi = el.position[i];
-    double s = 0.0;
-    for (std::size_t k = k0; k < k1; ++k) {
-      const auto b = static_cast<std::size_t>(incidence.beam[k]);
-      const int side = incidence.side[k];
-      const Vec3 f1 = beams.force1[b];
-      f += (side == 0 ? 1.0 : -1.0) * f1;
-      t += torque[side][b];
-      if (!beams.intact[b]) continue;
-      const Vec3 d = side == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - xi)
-                               : Vec3(xi - el.position[static_cast<std::size_t>(beams.first[b])]);
-      s += d.dot(f1);
-    }
-    virial[i] = s;
+  for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
+    const auto b = static_cast<std::size_t>(incidence.beam[k]);
+    const int side = incidence.side[k];
+    const Vec3 f1 = beams.force1[b];
+    // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
+    f += (side == 0 ? 1.0 : -1.0) * f1;
+    t += torque[side][b];
+    // r · f summed as detail::virial_trace does: d_b = x_second − x_first from this end.
+    if (!Virial || !beams.intact[b]) continue;
+    const Vec3 d = side == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - xi)
+                             : Vec3(xi - el.position[static_cast<std::size_t>(beams.first[b])]);
+    s += d.dot(f1);
   }
   el.force[i] = f;
   el.torque[i] = t;
+  if (Virial) virial[i] = s;
 }
 
 void Simulation::beam_forces() {

@@ -135,6 +135,8 @@ class Simulation {
   std::vector<std::vector<Index>> deferred_;  // per thread
   void build_gather_plan();
   void gather(std::size_t i);
+  template <bool Virial>
+  void gather_loads(std::size_t i);
   double guard_speed_ = 0.0;
 };
 

@@ -52,6 +52,14 @@ inline void transpose_poses(const double* __restrict pose, const Index* idx,
 #endif
 }
 
+// o = R v with R the rotation (pose components 3–11, row-major) of lane l.
+[[gnu::always_inline]] inline void rotate(const double (*P)[W], int l, double vx, double vy,
+                                          double vz, double& ox, double& oy, double& oz) {
+  ox = P[3][l] * vx + P[4][l] * vy + P[5][l] * vz;
+  oy = P[6][l] * vx + P[7][l] * vy + P[8][l] * vz;
+  oz = P[9][l] * vx + P[10][l] * vy + P[11][l] * vz;
+}
+
 // Ask for the next block's poses while this one is computed: the second ends of a block's
 // beams are scattered over the element array, beyond the reach of the hardware prefetcher.
 inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
@@ -90,14 +98,11 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double iL = 1.0 / L;
     const double nx = dx * iL, ny = dy * iL, nz = dz * iL;
     // 2. End directions in the world frame and their rotation relative to the chord.
-    const double d1x = bk.n0[0][l], d1y = bk.n0[1][l], d1z = bk.n0[2][l];
-    const double d2x = d1x, d2y = d1y, d2z = d1z;
-    const double e1x = A[3][l] * d1x + A[4][l] * d1y + A[5][l] * d1z;
-    const double e1y = A[6][l] * d1x + A[7][l] * d1y + A[8][l] * d1z;
-    const double e1z = A[9][l] * d1x + A[10][l] * d1y + A[11][l] * d1z;
-    const double e2x = B[3][l] * d2x + B[4][l] * d2y + B[5][l] * d2z;
-    const double e2y = B[6][l] * d2x + B[7][l] * d2y + B[8][l] * d2z;
-    const double e2z = B[9][l] * d2x + B[10][l] * d2y + B[11][l] * d2z;
+    // Both ends rotate the same n0 (and below t0): e_k = (R_k R_k0ᵀ) n0.
+    const double n0x = bk.n0[0][l], n0y = bk.n0[1][l], n0z = bk.n0[2][l];
+    double e1x, e1y, e1z, e2x, e2y, e2z;
+    rotate(A, l, n0x, n0y, n0z, e1x, e1y, e1z);
+    rotate(B, l, n0x, n0y, n0z, e2x, e2y, e2z);
     // θ_k = angle(n, e_k) · unit(n × e_k) = (n × e_k) · atan(s/c)/s.
     const double a1x = ny * e1z - nz * e1y, a1y = nz * e1x - nx * e1z, a1z = nx * e1y - ny * e1x;
     const double a2x = ny * e2z - nz * e2y, a2y = nz * e2x - nx * e2z, a2z = nx * e2y - ny * e2x;
@@ -113,14 +118,10 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double th1x = a1x * g1, th1y = a1y * g1, th1z = a1z * g1;
     const double th2x = a2x * g2, th2y = a2y * g2, th2z = a2z * g2;
     // 3. Twist: angle between the reference perpendiculars projected on the plane ⊥ n.
-    const double q1x = bk.t0[0][l], q1y = bk.t0[1][l], q1z = bk.t0[2][l];
-    const double q2x = q1x, q2y = q1y, q2z = q1z;
-    const double p1x = A[3][l] * q1x + A[4][l] * q1y + A[5][l] * q1z;
-    const double p1y = A[6][l] * q1x + A[7][l] * q1y + A[8][l] * q1z;
-    const double p1z = A[9][l] * q1x + A[10][l] * q1y + A[11][l] * q1z;
-    const double p2x = B[3][l] * q2x + B[4][l] * q2y + B[5][l] * q2z;
-    const double p2y = B[6][l] * q2x + B[7][l] * q2y + B[8][l] * q2z;
-    const double p2z = B[9][l] * q2x + B[10][l] * q2y + B[11][l] * q2z;
+    const double t0x = bk.t0[0][l], t0y = bk.t0[1][l], t0z = bk.t0[2][l];
+    double p1x, p1y, p1z, p2x, p2y, p2z;
+    rotate(A, l, t0x, t0y, t0z, p1x, p1y, p1z);
+    rotate(B, l, t0x, t0y, t0z, p2x, p2y, p2z);
     const double pn1 = p1x * nx + p1y * ny + p1z * nz;
     const double pn2 = p2x * nx + p2y * ny + p2z * nz;
     const double u1x = p1x - pn1 * nx, u1y = p1y - pn1 * ny, u1z = p1z - pn1 * nz;
@@ -199,22 +200,15 @@ BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation) {
     const BeamRef& ref = beams.ref[b];
     const auto i = static_cast<std::size_t>(beams.first[b]);
     const auto j = static_cast<std::size_t>(beams.second[b]);
-    Vec3 n0 = ref.dir1, t0 = ref.perp1;
-    if (!identity) {
-      n0 = orientation[i] * ref.dir1;
-      t0 = orientation[i] * ref.perp1;
-      const Vec3 n0j = orientation[j] * ref.dir2;
-      const Vec3 t0j = orientation[j] * ref.perp2;
-      GRANOSIM_CHECK((n0 - n0j).norm() <= 1e-12 && (t0 - t0j).norm() <= 1e-12,
-                     "beam " + std::to_string(b) +
-                         ": its ends disagree on the reference chord in the initial state "
-                         "(beams must be created stress-free)");
-    } else {
-      GRANOSIM_CHECK((ref.dir1 - ref.dir2).norm() <= 1e-12 && (ref.perp1 - ref.perp2).norm() <= 1e-12,
-                     "beam " + std::to_string(b) +
-                         ": its ends disagree on the reference chord in the initial state "
-                         "(beams must be created stress-free)");
-    }
+    // n0, t0 in the world frame of the initial state, seen from either end.
+    const Vec3 n0 = identity ? ref.dir1 : Vec3(orientation[i] * ref.dir1);
+    const Vec3 t0 = identity ? ref.perp1 : Vec3(orientation[i] * ref.perp1);
+    const Vec3 n0j = identity ? ref.dir2 : Vec3(orientation[j] * ref.dir2);
+    const Vec3 t0j = identity ? ref.perp2 : Vec3(orientation[j] * ref.perp2);
+    GRANOSIM_CHECK((n0 - n0j).norm() <= 1e-12 && (t0 - t0j).norm() <= 1e-12,
+                   "beam " + std::to_string(b) +
+                       ": its ends disagree on the reference chord in the initial state "
+                       "(beams must be created stress-free)");
     bk.length0[l] = ref.length0;
     bk.radius[l] = ref.radius;
     for (int c = 0; c < 3; ++c) {
@@ -279,14 +273,6 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
     for (int l = 0; l < W; ++l)
       if (exact[l]) scalar(bk, l, b0 + static_cast<std::size_t>(l));
   }
-}
-
-void BeamBatch::evaluate(const std::vector<ElementPose>& pose, Beams& beams,
-                         const BeamMaterial& mat) const {
-  const auto nb = static_cast<std::int64_t>(blocks_.size());
-#pragma omp for schedule(static)
-  for (std::int64_t k = 0; k < nb; ++k)
-    evaluate_blocks(static_cast<std::size_t>(k), static_cast<std::size_t>(k) + 1, pose, beams, mat);
 }
 
 }  // namespace granosim

@@ -46,15 +46,12 @@ class BeamBatch {
   // error if a beam's two ends disagree on n0 or t0 there (a beam not created stress-free).
   BeamBatch(const Beams& beams, const std::vector<Quat>& orientation);
 
-  // Pose of every element for evaluate(): position and R_k R_k0ᵀ. Work-shared: call inside
+  // Pose of every element for evaluate_blocks(): position and R_k R_k0ᵀ. Work-shared: call inside
   // an OpenMP parallel region.
   void poses(const Elements& el, std::vector<ElementPose>& pose) const;
 
-  // Loads of every beam from the element poses: beams.force1/torque1/torque2, zero for
-  // broken beams. Call inside an OpenMP parallel region (work-shared over blocks).
-  void evaluate(const std::vector<ElementPose>& pose, Beams& beams,
-                const BeamMaterial& mat) const;
-  // The same for the beams of blocks [k0, k1) only, on the calling thread.
+  // Loads of the beams of blocks [k0, k1) from the element poses, on the calling thread:
+  // beams.force1/torque1/torque2, zero for broken beams.
   void evaluate_blocks(std::size_t k0, std::size_t k1, const std::vector<ElementPose>& pose,
                        Beams& beams, const BeamMaterial& mat) const;
   std::size_t block_count() const { return blocks_.size(); }
