@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,18 @@
 #include "core/scene/assemble.hpp"
 
 namespace granosim::test {
+
+// The paper's target numbers: ../shared/reference/andre2013.yaml beside the checkout where
+// the project's shared folder is present, else the copy committed in tests/reference (kept
+// identical by a test in test_tensile.cpp), so that a lone clone runs the suite too.
+inline std::string shared_reference(const std::string& source_dir) {
+  return source_dir + "/../shared/reference/andre2013.yaml";
+}
+inline std::string reference_yaml(const std::string& source_dir) {
+  const std::string shared = shared_reference(source_dir);
+  return std::filesystem::exists(shared) ? shared
+                                         : source_dir + "/tests/reference/andre2013.yaml";
+}
 
 inline RunConfig basic_config(double beam_modulus = 100e9, double radius_ratio = 0.5) {
   RunConfig c;

@@ -9,9 +9,12 @@
 #include <catch2/catch.hpp>
 
 #include "cli_support.hpp"
+#include "support.hpp"
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -127,7 +130,7 @@ TEST_CASE("tensile: relaxation and slow continuous loading give the same E_M", "
 TEST_CASE("tensile: calibrated silica parameters give E_M and nu_M on a CI-sized sample",
           "[tensile]") {
   const OneThread one_thread;
-  const YAML::Node ref = YAML::LoadFile(kSource + "/../shared/reference/andre2013.yaml");
+  const YAML::Node ref = YAML::LoadFile(test::reference_yaml(kSource));
   const double target_e = ref["material"]["young_modulus"].as<double>();
   const double target_nu = ref["material"]["poisson_ratio"].as<double>();
   const Micro m = calibrated_micro();
@@ -186,4 +189,16 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
     CHECK_THAT(r.output, Catch::Contains("test.type"));
     CHECK_FALSE(fs::exists(out));
   }
+}
+
+TEST_CASE("tensile: the committed reference numbers equal the shared ones", "[tensile]") {
+  const std::string shared = test::shared_reference(kSource);
+  if (!std::filesystem::exists(shared)) {  // a lone clone: only the committed copy exists
+    WARN("no " << shared << ": nothing to compare the committed copy with");
+    return;
+  }
+  std::ifstream a(shared), b(kSource + "/tests/reference/andre2013.yaml");
+  const std::string sa((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+  const std::string sb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+  CHECK(sb == sa);
 }

@@ -50,7 +50,8 @@ def load_yaml(path):
 def reference():
     """The paper's target numbers (shared/reference/andre2013.yaml)."""
     for path in (os.environ.get("GRANOSIM_REFERENCE", ""), REFERENCE,
-                 os.path.join(ROOT, "shared", "reference", "andre2013.yaml")):
+                 os.path.join(ROOT, "shared", "reference", "andre2013.yaml"),
+                 os.path.join(ROOT, "tests", "reference", "andre2013.yaml")):  # committed copy
         if path and os.path.exists(path):
             return load_yaml(path)
     sys.exit("granosim_runs: reference/andre2013.yaml not found (set GRANOSIM_REFERENCE)")
