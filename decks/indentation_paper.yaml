@@ -1,6 +1,6 @@
 # Spherical indentation, the paper's scene (DESIGN.md 3.5, paper sections 6.1-6.2): a silica
 # block of 40 x 20 x 40 um (x, y, z; indented face +y) with about 80 000 random close packed
-# elements and Delaunay beams (about 520 000 beams, 13 per element counted from both ends),
+# elements and Delaunay beams (about 563 000 beams, 14 per element counted from both ends),
 # the calibrated silica beams, and the paper's indenter (diamond, R = 10 um, 1054 GPa,
 # nu 0.1) pushed along -y until ruin (DESIGN.md 3.5: the paper's 80 000 steps at 0.3 m/s are
 # only 0.36 um of travel, too short for the reported loads). Bottom face held in y (6.1).
@@ -10,12 +10,12 @@
 # within 10 % in the quick scene's sweep (scripts/sweep_indentation; see the quick deck).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
-# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 322 steps to
-# ruin; P_f^min 36 mN, P_f^max 214 mN; cone at P_f^max 27 +- 9 deg (sector mean; median
-# 30 deg), length 14.8 um, surface diameter 11.8 um; 31 ns per bond-step on 2 threads,
-# 429 s in all (7.1 min, sample build included) on 2 idle cores.
+# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 220 steps to
+# ruin; P_f^min 19 mN, P_f^max 203 mN; cone at P_f^max 25 +- 14 deg (sector mean),
+# length 16.7 um, surface diameter 14.0 um; 31.6 ns per bond-step on 2 threads,
+# 460 s in all (7.7 min, sample build included) on 2 idle cores.
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
-# (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
+# (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
 title: spherical indentation (paper scene)
 sample:

@@ -1,7 +1,7 @@
 # Spherical indentation, quick scene (DESIGN.md 3.5, paper section 6): the README's default
 # indentation run. A silica block of 20 x 14 x 20 um (x, y, z; the paper's is 40 x 20 x 40)
 # with about 14 000 random close packed elements of the paper scene's size (mean radius
-# 0.38 um) and Delaunay beams (about 88 000 beams), the calibrated silica beams, and the
+# 0.38 um) and Delaunay beams (about 97 000 beams), the calibrated silica beams, and the
 # paper's indenter (diamond, R = 10 um, 1054 GPa, nu 0.1) pushed along -y into the top face
 # (+y) until ruin. Bottom face held in y (paper 6.1), other faces free. Cracking starts at
 # the surface on a ring around the contact and grows down and out as a cone; the block is
@@ -11,17 +11,17 @@
 # while the cone is still growing.
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 367 steps to ruin, a 77 s
-# time loop on 1 thread (another run on the other core). scripts/sweep_indentation on this deck: the elastic load is
-# rate independent (3 m/s within 0.2 % of 1 m/s at equal travel, 10 m/s within 1.1 %), and
-# so are P_f^min (26.0-26.3 mN at 1, 3 and 10 m/s) and the cone angle (within 2 deg), but
-# P_f^max grows with the speed: 135.6 mN at 1 m/s, 146.6 at 3 (+8 %), 200.9 at 10 (+48 %).
-# 3 m/s is the fastest speed that keeps P_f within 10 % of the slow runs.
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 603 steps to ruin, 93 s on
+# 1 thread (another run on the other core). scripts/sweep_indentation --velocities 1,3,10
+# --alphas 0.3,0.7 on this deck: P_f^min does not depend on the speed (11.6, 11.7, 12.4 mN
+# at 1, 3 and 10 m/s), the cone angle moves by 3-4 deg (36.6, 33.7, 32.9 deg), but P_f^max
+# grows with it: 136.0 mN at 1 m/s, 144.6 at 3 (+6 %), 191.3 at 10 (+41 %).
+# 3 m/s is the fastest speed that keeps P_f within 10 % of the slow run (2.2 times faster).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
-# Sweep: alpha 0.3 / 0.5 / 0.7 give P_f^max 136.8 / 146.6 / 160.8 mN, with P_f^min
-# (26.2-26.3 mN) and the cone angle (29.4-29.7 deg) unchanged.
+# Sweep: alpha 0.3 / 0.5 / 0.7 give P_f^max 139.3 / 144.6 / 156.8 mN, with P_f^min
+# (11.6-11.7 mN) unchanged and the cone angle within 3 deg (31.0-33.7 deg).
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
-# (29.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
+# (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
 title: spherical indentation (quick)
 sample:

@@ -4,13 +4,13 @@
 # the travel at which the hydrostatic deck reaches ruin (the ruin stop is off, see stop).
 #   granosim run decks/indentation_rankine.yaml --out out/indentation_rankine
 #   scripts/plot_indentation out/indentation_rankine --points broken
-# Threshold: 175 MPa, for a macroscopic tensile strength of 50 MPa. First estimate: a beam
+# Threshold: 150 MPa, for a macroscopic tensile strength of 50 MPa. First estimate: a beam
 # along the load of a sample strained by e carries N/A = E_mu e (affine strain), that is
-# E_mu / E_M x the macroscopic stress = 98.7 / 72.5 x 50 = 68 MPa at 50 MPa, and oblique
+# E_mu / E_M x the macroscopic stress = 80.2 / 72.5 x 50 = 55 MPa at 50 MPa, and oblique
 # beams add a bending stress r M / I of the same order, so about 100 MPa. Measured on
-# decks/tensile.yaml (10 000 elements, seed 21) with failure.criterion=rankine: 100 MPa gives
-# a tensile strength of 28.9 MPa and 175 MPa gives 49.8 MPa (strength = 0.285 x threshold):
-# the non-affine beam stresses are about 3.5 times the macroscopic stress, not 2.
+# decks/tensile.yaml (10 000 elements, seed 21) with failure.criterion=rankine: 150 MPa gives
+# a tensile strength of 50.5 MPa and 175 MPa gives 58.1 MPa (strength = 0.33 x threshold):
+# the non-affine beam stresses are about 3 times the macroscopic stress, not 2.
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
 title: spherical indentation (quick), rankine criterion
 sample:
@@ -28,7 +28,7 @@ material:
   poisson_ratio: 0.17
 failure:
   criterion: rankine
-  rankine_threshold: "175 MPa"     # 50 MPa tensile strength, see above
+  rankine_threshold: "150 MPa"     # 50 MPa tensile strength, see above
 integrator:
   time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
   damping: local

@@ -65,7 +65,7 @@ const KeyDecl kKeys[] = {
      "Delaunay edges"},
     {"sample.bond_cutoff", K::number, D::none, "1.1", "[1, 3]",
      "bonding cutoff: bond when distance < factor x (r1 + r2)"},
-    {"sample.hull_edge_factor", K::number, D::none, "1.5", "[1, 10]",
+    {"sample.hull_edge_factor", K::number, D::none, "2.5", "[1, 10]",
      "bonding delaunay: drop edges longer than factor x (r1 + r2)"},
     {"sample.file", K::string, D::none, "(none)", "",
      "HDF5 sample file, relative to the deck's directory (required for source file)"},

@@ -81,6 +81,11 @@ TEST_CASE("mechanical: a bent sample that cracks unloads (grips free axially)", 
   INFO("peak " << r.peak_stress << " Pa at strain " << r.peak_strain << ", last strain "
                << rec.back().strain);
   CHECK(r.failed);
-  CHECK(rec.back().strain < 0.5 * c.test.max_strain);
+  // Unloaded within as much strain again as the peak took (it was 0.5 x max_strain, 0.0015,
+  // until the Delaunay default hull_edge_factor went from 1.5 to 2.5: this 1500-element
+  // sample, mostly skin, now peaks at strain 0.00101 and falls below half at 0.00170). With
+  // the fixed grips the moment was still rising at max_strain, 3 times the peak strain.
+  CHECK(rec.back().strain < 2.0 * r.peak_strain);
+  CHECK(rec.back().strain < c.test.max_strain);
   CHECK(rec.back().stress < 0.5 * r.peak_stress);
 }

@@ -30,6 +30,15 @@ using Triangulation = CGAL::Delaunay_triangulation_3<Kernel, DataStructure>;
 // adds long sliver edges at the surface: edges longer than hull_edge_factor × (r1 + r2) are
 // dropped and counted in report.dropped_edges. Points at the same position are merged by
 // CGAL: only the first such element gets beams.
+//
+// The default factor, 2.5, is the one that makes the elastic moduli independent of the
+// element count (paper Fig. 4: parameters transferable between samples). Surface elements
+// have fewer neighbours, so the skin of a sample is softer than its bulk and the skin's share
+// falls as N^(-1/3); the surface edges kept by a larger factor stiffen the skin back.
+// Tensile cylinders (decks/tensile_elastic.yaml, seeds 11 and 12, 10 000 → 40 000 elements):
+// factor 1.5 gave E_M +2.6 % (72.3 → 74.2 GPa, the skin too soft), 2.0 +1.4 %, 2.5 −0.3 %,
+// 3.0 −1.1 % (the skin too stiff). The cardinal number rises with it: 12.6 → 13.8 at 10 000
+// elements, 13.0 → 14.0 at 80 000.
 void bond_delaunay(Sample& s, double hull_edge_factor) {
   if (!(hull_edge_factor > 0.0) || !std::isfinite(hull_edge_factor)) {
     std::ostringstream os;

@@ -47,7 +47,7 @@ struct SampleSpec {
   // bonding
   BondingKind bonding = BondingKind::cutoff;
   double bond_cutoff = 1.1;       // cutoff: bond centres closer than factor × (r1 + r2)
-  double hull_edge_factor = 1.5;  // delaunay: drop edges longer than factor × (r1 + r2)
+  double hull_edge_factor = 2.5;  // delaunay: drop edges longer than factor × (r1 + r2)
   // file / list
   std::string file;
   std::vector<Vec3> list_positions;
