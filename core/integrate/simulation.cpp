@@ -237,7 +237,15 @@ inline void Simulation::drift_one(std::size_t i, double extra) {
   el.position[i] += dx;
   // q ← exp(ω dt / 2) ⊗ q (quaternion exponential of the half rotation vector), renormalised.
   Quat q = rotation_quaternion(dw) * el.orientation[i];
-  q.normalize();
+  // Renormalised: a product of unit quaternions is unit to round-off, |q|² = 1 + ε with
+  // ε ~ 1e-16, where one Newton step for 1/√(1 + ε), (3 − |q|²)/2, is exact to O(ε²) and
+  // needs no square root or division (this drift is a chain of dependent operations).
+  const double n2 = q.squaredNorm();
+  if (std::abs(n2 - 1.0) < 1e-8) {
+    q.coeffs() *= 0.5 * (3.0 - n2);
+  } else {
+    q.normalize();
+  }
   el.orientation[i] = q;
 }
 
