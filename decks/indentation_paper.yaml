@@ -10,10 +10,12 @@
 # within 10 % in the quick scene's sweep (scripts/sweep_indentation; see the quick deck).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
-# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 220 steps to
-# ruin; P_f^min 19 mN, P_f^max 203 mN; cone at P_f^max 25 +- 14 deg (sector mean),
-# length 16.7 um, surface diameter 14.0 um; 31.6 ns per bond-step on 2 threads,
-# 460 s in all (7.7 min, sample build included) on 2 idle cores.
+# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 774 steps to
+# ruin; P_f^min 19 mN, P_f^max 202 mN; cone at P_f^max 27 +- 13 deg (sector mean),
+# length 17.5 um, surface diameter 15.0 um; 24.5 ns per bond-step on 2 threads,
+# 367 s in all (6.1 min, sample build included) on 2 idle cores. (The binary before the
+# last integrator change, equal but for round-off: 25 220 steps, 203 mN, 25 deg, 16.7 um,
+# 14.0 um, 460 s.)
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
