@@ -11,9 +11,10 @@
 # while the cone is still growing.
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 603 steps to ruin, 93 s on
-# 1 thread (another run on the other core). scripts/sweep_indentation --velocities 1,3,10
-# --alphas 0.3,0.7 on this deck: P_f^min does not depend on the speed (11.6, 11.7, 12.4 mN
+# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 576 steps to ruin, 34 s on
+# 2 threads. scripts/sweep_indentation --velocities 1,3,10 --alphas 0.3,0.7 on this deck
+# (with the binary before the orientation renormalisation by a Newton step, equal but for
+# round-off): P_f^min does not depend on the speed (11.6, 11.7, 12.4 mN
 # at 1, 3 and 10 m/s), the cone angle moves by 3-4 deg (36.6, 33.7, 32.9 deg), but P_f^max
 # grows with it: 136.0 mN at 1 m/s, 144.6 at 3 (+6 %), 191.3 at 10 (+41 %).
 # 3 m/s is the fastest speed that keeps P_f within 10 % of the slow run (2.2 times faster).
