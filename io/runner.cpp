@@ -125,7 +125,10 @@ class Progress {
     if (!tty_ && now - last_ < std::chrono::seconds(10)) return;
     last_ = now;
     const double remaining = frac > 0 ? (1.0 - frac) * static_cast<double>(sim.step) / frac : 0;
-    std::fprintf(stderr, "%s[%3.0f%%] step %lld, t = %.4g s, %.0f steps/s, ETA %.0f s%s",
+    // The fraction is that of the stop the stages can measure (the indenter's max_travel,
+    // a test's max_strain, max_steps); ruin or failure usually ends the run before it, so
+    // the time left is an upper bound.
+    std::fprintf(stderr, "%s[%3.0f%%] step %lld, t = %.4g s, %.0f steps/s, ETA <= %.0f s%s",
                  tty_ ? "\r" : "", 100.0 * frac, static_cast<long long>(sim.step), sim.time,
                  sps, sps > 0 ? remaining / sps : 0.0, tty_ ? "   " : "\n");
     shown_ = true;

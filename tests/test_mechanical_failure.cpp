@@ -12,7 +12,9 @@
 #include <vector>
 
 #include "core/sample/sample.hpp"
+#include "core/scene/assemble.hpp"
 #include "core/scene/mechanical_test.hpp"
+#include "core/scene/scene.hpp"
 #include "io/deck.hpp"
 
 using namespace granosim;
@@ -88,4 +90,24 @@ TEST_CASE("mechanical: a bent sample that cracks unloads (grips free axially)", 
   CHECK(rec.back().strain < 2.0 * r.peak_strain);
   CHECK(rec.back().strain < c.test.max_strain);
   CHECK(rec.back().stress < 0.5 * r.peak_stress);
+}
+
+TEST_CASE("mechanical: the progress fraction is the share of max_strain reached", "[mechanical]") {
+  const OneThread one_thread;
+  // Tensile loading to failure: the run stops near strain 0.0007, a quarter of max_strain;
+  // the progress line's fraction (and so its ETA) must say so, not the share of max_steps.
+  const RunConfig c = small("tensile.yaml", {"test.max_strain=0.003"});
+  const Sample s = build_sample(c.sample);
+  State st = assemble(s, c.material, c.beam);
+  Simulation sim(std::move(st.elements), std::move(st.beams), c);
+  setup_scene(sim, s.shape);
+  const auto* test = sim.find_stage<MechanicalTestStage>();
+  REQUIRE(test != nullptr);
+  CHECK(test->progress(sim) == 0.0);
+  sim.run();
+  REQUIRE(test->result().failed);
+  const double last = test->records().back().strain;
+  INFO("last strain " << last << ", progress " << test->progress(sim));
+  CHECK(test->progress(sim) == Approx(last / c.test.max_strain).epsilon(0.05));
+  CHECK(test->progress(sim) < 0.5);
 }

@@ -1,5 +1,6 @@
 #include "core/scene/mechanical_test.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -281,6 +282,13 @@ void MechanicalTestStage::after_forces(Simulation& sim) {
     return;
   }
   pending_increment_ = true;
+}
+
+double MechanicalTestStage::progress(const Simulation&) const {
+  double f = spec_.max_strain > 0.0 ? std::abs(lambda_) / spec_.max_strain : -1.0;
+  if (spec_.method == LoadingMethod::relaxation && spec_.increments > 0)
+    f = std::max(f, static_cast<double>(increment_ - 1) / static_cast<double>(spec_.increments));
+  return std::min(f, 1.0);
 }
 
 bool MechanicalTestStage::wants_stop(const Simulation&, std::string& reason) {

@@ -54,6 +54,8 @@ class MechanicalTestStage : public Stage {
   void prescribe(Simulation& sim) override;
   void after_forces(Simulation& sim) override;
   bool wants_stop(const Simulation& sim, std::string& reason) override;
+  // Share of test.max_strain reached (and of test.increments done, relaxation).
+  double progress(const Simulation& sim) const override;
 
   const std::vector<TestRecord>& records() const { return records_; }
   TestResult result() const;
