@@ -245,9 +245,9 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
         const auto i = static_cast<std::size_t>(bm.first[b]);
         const auto j = static_cast<std::size_t>(bm.second[b]);
         if (!bm.intact[b]) {
-          CHECK(bm.force1[b].norm() == 0.0);
-          CHECK(bm.torque1[b].norm() == 0.0);
-          CHECK(bm.torque2[b].norm() == 0.0);
+          CHECK(bm.load[b].force1.norm() == 0.0);
+          CHECK(bm.load[b].torque1.norm() == 0.0);
+          CHECK(bm.load[b].torque2.norm() == 0.0);
           continue;
         }
         const BeamLoads L =
@@ -258,9 +258,9 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
         const double fs = std::max(L.force1.norm(), 1e-30);
         const double ts = std::max({L.torque1.norm(), L.torque2.norm(), 1e-30});
         INFO("beam " << b << ", rotation " << rot << ", identity frames " << identity0);
-        CHECK((bm.force1[b] - L.force1).norm() <= 1e-9 * fs);
-        CHECK((bm.torque1[b] - L.torque1).norm() <= 1e-9 * ts);
-        CHECK((bm.torque2[b] - L.torque2).norm() <= 1e-9 * ts);
+        CHECK((bm.load[b].force1 - L.force1).norm() <= 1e-9 * fs);
+        CHECK((bm.load[b].torque1 - L.torque1).norm() <= 1e-9 * ts);
+        CHECK((bm.load[b].torque2 - L.torque2).norm() <= 1e-9 * ts);
       }
     }
   }

@@ -106,7 +106,7 @@ TEST_CASE("failure: one stretched beam gives tr(sigma)/3 = L EA eps / (6 Omega)"
     sim.compute_forces();
     const double r = sim.beams.ref[0].radius;
     const double EA = c.beam.young_modulus * kPi * r * r;
-    CHECK(sim.beams.force1[0].x() == Approx(EA * eps).epsilon(1e-9));
+    CHECK(sim.beams.load[0].force1.x() == Approx(EA * eps).epsilon(1e-9));
     const double sphere = 4.0 / 3.0 * kPi * std::pow(0.5 * a, 3);
     const double omega = vol == StressVolume::fraction ? sphere / phi : sphere;
     CHECK(element_volume(sim, 0, vol) == Approx(omega).epsilon(1e-14));

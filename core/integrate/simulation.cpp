@@ -138,14 +138,16 @@ void Simulation::gather_loads(std::size_t i) {
   Vec3 t = Vec3::Zero();
   double s = 0.0;
   const Vec3 xi = el.position[i];
-  const Vec3* torque[2] = {beams.torque1.data(), beams.torque2.data()};
   for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
     const auto b = static_cast<std::size_t>(incidence.beam[k]);
     const int side = incidence.side[k];
-    const Vec3 f1 = beams.force1[b];
+    // The beam's 9 packed doubles (BeamEndLoads): force1, torque1, torque2.
+    const double* ld = beams.load[b].force1.data();
+    const Vec3 f1(ld[0], ld[1], ld[2]);
     // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
     f += (side == 0 ? 1.0 : -1.0) * f1;
-    t += torque[side][b];
+    const double* tq = ld + 3 + 3 * side;
+    t += Vec3(tq[0], tq[1], tq[2]);
     // r · f summed as detail::virial_trace does: d_b = x_second − x_first from this end.
     if (!Virial || !beams.intact[b]) continue;
     const Vec3 d = side == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - xi)

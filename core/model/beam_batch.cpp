@@ -77,8 +77,7 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
 // lane must be recomputed by beam_loads() (angle beyond the series range).
 [[gnu::noinline]] void evaluate_block(const double* __restrict pose, const BeamBatch::Block& bk,
                     const std::uint8_t* __restrict live, double E, double G,
-                    double* __restrict f1, double* __restrict t1, double* __restrict t2,
-                    std::int64_t* __restrict exact) {
+                    double* __restrict out, std::int64_t* __restrict exact) {
   // The flags as 64-bit lanes, the width of the doubles: narrower lanes would make the
   // compiler pick a vector length above W for the whole loop and give up.
   std::int64_t on_[W];
@@ -151,15 +150,16 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double f1x = N * nx + (ny * sz - nz * sy) * iL;
     const double f1y = N * ny + (nz * sx - nx * sz) * iL;
     const double f1z = N * nz + (nx * sy - ny * sx) * iL;
-    f1[3 * l + 0] = on ? f1x : 0.0;
-    f1[3 * l + 1] = on ? f1y : 0.0;
-    f1[3 * l + 2] = on ? f1z : 0.0;
-    t1[3 * l + 0] = on ? Mt * nx - m1x : 0.0;
-    t1[3 * l + 1] = on ? Mt * ny - m1y : 0.0;
-    t1[3 * l + 2] = on ? Mt * nz - m1z : 0.0;
-    t2[3 * l + 0] = on ? -m2x - Mt * nx : 0.0;
-    t2[3 * l + 1] = on ? -m2y - Mt * ny : 0.0;
-    t2[3 * l + 2] = on ? -m2z - Mt * nz : 0.0;
+    // BeamEndLoads of the lane: force1, torque1, torque2.
+    out[9 * l + 0] = on ? f1x : 0.0;
+    out[9 * l + 1] = on ? f1y : 0.0;
+    out[9 * l + 2] = on ? f1z : 0.0;
+    out[9 * l + 3] = on ? Mt * nx - m1x : 0.0;
+    out[9 * l + 4] = on ? Mt * ny - m1y : 0.0;
+    out[9 * l + 5] = on ? Mt * nz - m1z : 0.0;
+    out[9 * l + 6] = on ? -m2x - Mt * nx : 0.0;
+    out[9 * l + 7] = on ? -m2y - Mt * ny : 0.0;
+    out[9 * l + 8] = on ? -m2z - Mt * nz : 0.0;
     exact[l] = static_cast<std::int64_t>(on & !(ok1 & ok2 & okp));
   }
 }
@@ -242,22 +242,20 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
                                 const BeamMaterial& mat) const {
   if (k0 >= k1) return;
   const double* P = pose[0].x;
-  double* f1 = beams.force1.data()->data();
-  double* t1 = beams.torque1.data()->data();
-  double* t2 = beams.torque2.data()->data();
+  double* out = beams.load.data()->force1.data();  // 9 doubles per beam (BeamEndLoads)
   const auto scalar = [&](const Block& bk, int l, std::size_t b) {
     if (!beams.intact[b]) {
-      beams.force1[b].setZero();
-      beams.torque1[b].setZero();
-      beams.torque2[b].setZero();
+      beams.load[b].force1.setZero();
+      beams.load[b].torque1.setZero();
+      beams.load[b].torque2.setZero();
       return;
     }
     const BeamLoads L =
         beam_loads(end_of(pose[static_cast<std::size_t>(bk.first[l])]),
                    end_of(pose[static_cast<std::size_t>(bk.second[l])]), ref_of(bk, l), mat);
-    beams.force1[b] = L.force1;
-    beams.torque1[b] = L.torque1;
-    beams.torque2[b] = L.torque2;
+    beams.load[b].force1 = L.force1;
+    beams.load[b].torque1 = L.torque1;
+    beams.load[b].torque2 = L.torque2;
   };
   for (std::size_t k = k0; k < k1; ++k) {
     const Block& bk = blocks_[k];
@@ -269,7 +267,7 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
     if (k + 1 < k1) prefetch_poses(P, blocks_[k + 1]);
     std::int64_t exact[W];
     evaluate_block(P, bk, beams.intact.data() + b0, mat.young_modulus, mat.shear_modulus,
-                   f1 + 3 * b0, t1 + 3 * b0, t2 + 3 * b0, exact);
+                   out + 9 * b0, exact);
     for (int l = 0; l < W; ++l)
       if (exact[l]) scalar(bk, l, b0 + static_cast<std::size_t>(l));
   }

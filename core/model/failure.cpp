@@ -79,7 +79,7 @@ Mat3 element_stress(const Simulation& sim, Index i) {
     if (!bm.intact[b]) continue;
     // r_ij ⊗ f_ij is d_b ⊗ force1_b from either end (see detail::virial_trace).
     const Vec3 d = x[static_cast<std::size_t>(bm.second[b])] - x[static_cast<std::size_t>(bm.first[b])];
-    const Mat3 rf = d * bm.force1[b].transpose();
+    const Mat3 rf = d * bm.load[b].force1.transpose();
     s += 0.5 * (rf + rf.transpose());
   }
   return s / (2.0 * element_volume(sim, i, sim.config.failure.volume));

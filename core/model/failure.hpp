@@ -2,7 +2,7 @@
 // and the factory that turns failure.criterion into a stage (DESIGN.md 3.4).
 //
 // Loop order (core/integrate/simulation.hpp): the criteria are `after_forces` stages. They
-// read the loads of this step's force evaluation (beams.force1/torque1/torque2) on the state
+// read the loads of this step's force evaluation (beams.load: force1, torque1, torque2) on the state
 // they were computed from, and break beams (intact = 0). The element forces of this step
 // already contain the loads of the beams broken now; those beams stop acting from the next
 // force evaluation on.
@@ -123,7 +123,7 @@ inline double virial_trace(const Simulation& sim, std::size_t i) {
     // d_b from the other end only (same operands, same rounding as x_second − x_first).
     const Vec3 d = inc.side[k] == 0 ? Vec3(x[static_cast<std::size_t>(bm.second[b])] - xi)
                                     : Vec3(xi - x[static_cast<std::size_t>(bm.first[b])]);
-    s += d.dot(bm.force1[b]);
+    s += d.dot(bm.load[b].force1);
   }
   return s;
 }

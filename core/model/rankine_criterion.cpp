@@ -57,7 +57,7 @@ void RankineCriterion::after_forces(Simulation& sim) {
     const Vec3 d = x[static_cast<std::size_t>(bm.second[u])] - x[static_cast<std::size_t>(bm.first[u])];
     const Vec3 nrm = d / d.norm();
     const RankineStress s =
-        rankine_stress(internal_loads(nrm, bm.force1[u], bm.torque1[u], bm.torque2[u]),
+        rankine_stress(internal_loads(nrm, bm.load[u].force1, bm.load[u].torque1, bm.load[u].torque2),
                        bm.ref[u].radius);
     equivalent_[u] = s.equivalent;
     if (s.equivalent >= thr) {

@@ -30,9 +30,7 @@ void Beams::resize(std::size_t n) {
   second.resize(n, 0);
   ref.resize(n);
   intact.resize(n, 1);
-  force1.resize(n, Vec3::Zero());
-  torque1.resize(n, Vec3::Zero());
-  torque2.resize(n, Vec3::Zero());
+  load.resize(n, BeamEndLoads{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
 }
 
 Incidence Incidence::build(std::size_t n_elements, const Beams& beams) {

@@ -38,15 +38,21 @@ struct BeamRef {
 
 // Cohesive beams. A broken beam is flagged (intact = 0), never erased mid-run.
 // first < second is not required; the pair order is fixed at creation.
+struct BeamEndLoads {
+  Vec3 force1;   // N, force on element 1 (element 2 gets -force1)
+  Vec3 torque1;  // N·m, torque on element 1
+  Vec3 torque2;  // N·m, torque on element 2
+};
+static_assert(sizeof(BeamEndLoads) == 9 * sizeof(double), "loads are read as 9 packed doubles");
+
 struct Beams {
   std::vector<Index> first;
   std::vector<Index> second;
   std::vector<BeamRef> ref;
   std::vector<std::uint8_t> intact;
-  // Loads of the last force evaluation (zero for broken beams), world frame.
-  std::vector<Vec3> force1;   // N, force on element 1 (element 2 gets -force1)
-  std::vector<Vec3> torque1;  // N·m, torque on element 1
-  std::vector<Vec3> torque2;  // N·m, torque on element 2
+  // Loads of the last force evaluation (zero for broken beams), world frame, one record per
+  // beam: the gather reads an end's force and torque from one place (one cache line, mostly).
+  std::vector<BeamEndLoads> load;
 
   std::size_t size() const { return first.size(); }
   std::size_t intact_count() const;
