@@ -2,7 +2,7 @@
 // and the factory that turns failure.criterion into a stage (DESIGN.md 3.4).
 //
 // Loop order (core/integrate/simulation.hpp): the criteria are `after_forces` stages. They
-// read the loads of this step's force evaluation (beams.load: force1, torque1, torque2) on the state
+// read the loads of this step's force evaluation (beams.load) on the state
 // they were computed from, and break beams (intact = 0). The element forces of this step
 // already contain the loads of the beams broken now; those beams stop acting from the next
 // force evaluation on.

@@ -56,9 +56,9 @@ void RankineCriterion::after_forces(Simulation& sim) {
     }
     const Vec3 d = x[static_cast<std::size_t>(bm.second[u])] - x[static_cast<std::size_t>(bm.first[u])];
     const Vec3 nrm = d / d.norm();
-    const RankineStress s =
-        rankine_stress(internal_loads(nrm, bm.load[u].force1, bm.load[u].torque1, bm.load[u].torque2),
-                       bm.ref[u].radius);
+    const BeamEndLoads& ld = bm.load[u];
+    const RankineStress s = rankine_stress(
+        internal_loads(nrm, ld.force1, ld.torque1, ld.torque2), bm.ref[u].radius);
     equivalent_[u] = s.equivalent;
     if (s.equivalent >= thr) {
       breaks_[u] = static_cast<std::uint8_t>(1 + static_cast<int>(s.mode));
