@@ -245,17 +245,13 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
   double* out = beams.load.data()->force1.data();  // 9 doubles per beam (BeamEndLoads)
   const auto scalar = [&](const Block& bk, int l, std::size_t b) {
     if (!beams.intact[b]) {
-      beams.load[b].force1.setZero();
-      beams.load[b].torque1.setZero();
-      beams.load[b].torque2.setZero();
+      beams.load[b] = BeamEndLoads{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
       return;
     }
     const BeamLoads L =
         beam_loads(end_of(pose[static_cast<std::size_t>(bk.first[l])]),
                    end_of(pose[static_cast<std::size_t>(bk.second[l])]), ref_of(bk, l), mat);
-    beams.load[b].force1 = L.force1;
-    beams.load[b].torque1 = L.torque1;
-    beams.load[b].torque2 = L.torque2;
+    beams.load[b] = BeamEndLoads{L.force1, L.torque1, L.torque2};
   };
   for (std::size_t k = k0; k < k1; ++k) {
     const Block& bk = blocks_[k];
