@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <numbers>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
 #include "core/state/error.hpp"
@@ -87,8 +87,9 @@ Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
   if (in.max_speed > 0.0) {
     guard_speed_ = in.max_speed;
   } else {
-    const double rho = el.size() ? el.mass[0] / (4.0 / 3.0 * std::numbers::pi * std::pow(el.radius[0], 3))
-                                 : config.material.density;
+    const double rho = el.size()
+                           ? el.mass[0] / (4.0 / 3.0 * std::numbers::pi * std::pow(el.radius[0], 3))
+                           : config.material.density;
     guard_speed_ = 0.2 * std::sqrt(std::max(config.beam.young_modulus, 1.0) / rho);
   }
 }
@@ -102,16 +103,18 @@ Stage* Simulation::add_stage(std::unique_ptr<Stage> s) {
 void Simulation::build_gather_plan() {
   const std::size_t n = el.size();
   const std::size_t beams_per_chunk = kChunkBlocks * BeamBatch::kLanes;
-  const std::size_t n_chunks = std::max<std::size_t>(
-      1, (batch_.block_count() + kChunkBlocks - 1) / kChunkBlocks);
+  const std::size_t n_chunks =
+      std::max<std::size_t>(1, (batch_.block_count() + kChunkBlocks - 1) / kChunkBlocks);
   std::vector<std::uint32_t> last(n, 0);
   first_chunk_.assign(n, 0);
   chunk_offset_.assign(n_chunks + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t a = incidence.offset[i], b = incidence.offset[i + 1];
     if (a < b) {  // incidence lists are sorted by beam index
-      first_chunk_[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(incidence.beam[a]) / beams_per_chunk);
-      last[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(incidence.beam[b - 1]) / beams_per_chunk);
+      first_chunk_[i] =
+          static_cast<std::uint32_t>(static_cast<std::size_t>(incidence.beam[a]) / beams_per_chunk);
+      last[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(incidence.beam[b - 1]) /
+                                           beams_per_chunk);
     }
     ++chunk_offset_[last[i] + 1];
   }
@@ -144,8 +147,9 @@ void Simulation::gather_loads(std::size_t i) {
     // The beam's 9 packed doubles (BeamEndLoads): force1, torque1, torque2.
     const double* ld = beams.load[b].force1.data();
     const Vec3 f1(ld[0], ld[1], ld[2]);
-    // Branch-free: ±force1 (the sign flip is exact) and the torque of this end.
-    f += (side == 0 ? 1.0 : -1.0) * f1;
+    // Branch-free: ±force1 (the sign flip is exact: 1 − 2·side is ±1) and the torque of this
+    // end (the side pattern of an element's beams is irregular: a branch mispredicts).
+    f += static_cast<double>(1 - 2 * side) * f1;
     const double* tq = ld + 3 + 3 * side;
     t += Vec3(tq[0], tq[1], tq[2]);
     // r · f summed as detail::virial_trace does: d_b = x_second − x_first from this end.
@@ -311,8 +315,8 @@ void Simulation::check_stability() const {
   if (bad) {
     os << "non-finite positions or velocities";
   } else {
-    os << "runaway kinetic energy, an element moves at " << vmax << " m/s (guard "
-       << guard_speed_ << " m/s, integrator.max_speed)";
+    os << "runaway kinetic energy, an element moves at " << vmax << " m/s (guard " << guard_speed_
+       << " m/s, integrator.max_speed)";
   }
   os << ". Time step dt = " << dt << " s is " << dt / dt_stable
      << " x the stability estimate sqrt(m/k) = " << dt_stable << " s";

@@ -1,10 +1,10 @@
 #include "core/model/beam_batch.hpp"
 
-#include "core/state/error.hpp"
-
 #include <cmath>
 #include <numbers>
 #include <string>
+
+#include "core/state/error.hpp"
 
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -23,7 +23,7 @@ inline double atan_ratio(double t2) {
 }
 
 constexpr int kPoseSize = static_cast<int>(sizeof(ElementPose) / sizeof(double));
-static_assert(kPoseSize == 12 && W % 4 == 0);
+static_assert(kPoseSize == 8 && W % 4 == 0);
 
 // out[k][l] = pose[idx[l]][k]: the poses of W elements in lane order.
 inline void transpose_poses(const double* __restrict pose, const Index* idx,
@@ -52,12 +52,27 @@ inline void transpose_poses(const double* __restrict pose, const Index* idx,
 #endif
 }
 
-// o = R v with R the rotation (pose components 3–11, row-major) of lane l.
-[[gnu::always_inline]] inline void rotate(const double (*P)[W], int l, double vx, double vy,
-                                          double vz, double& ox, double& oy, double& oz) {
-  ox = P[3][l] * vx + P[4][l] * vy + P[5][l] * vz;
-  oy = P[6][l] * vx + P[7][l] * vy + P[8][l] * vz;
-  oz = P[9][l] * vx + P[10][l] * vy + P[11][l] * vz;
+// The rotation matrix (row-major) of the unit quaternion (w, x, y, z) in pose components
+// 3–6 of lane l, as Eigen's toRotationMatrix() forms it.
+struct Rot {
+  double m[9];
+};
+[[gnu::always_inline]] inline Rot rotation_of(const double (*P)[W], int l) {
+  const double w = P[3][l], x = P[4][l], y = P[5][l], z = P[6][l];
+  const double tx = 2.0 * x, ty = 2.0 * y, tz = 2.0 * z;
+  const double twx = tx * w, twy = ty * w, twz = tz * w;
+  const double txx = tx * x, txy = ty * x, txz = tz * x;
+  const double tyy = ty * y, tyz = tz * y, tzz = tz * z;
+  return {{1.0 - (tyy + tzz), txy - twz, txz + twy, txy + twz, 1.0 - (txx + tzz), tyz - twx,
+           txz - twy, tyz + twx, 1.0 - (txx + tyy)}};
+}
+
+// o = R v.
+[[gnu::always_inline]] inline void rotate(const Rot& R, double vx, double vy, double vz, double& ox,
+                                          double& oy, double& oz) {
+  ox = R.m[0] * vx + R.m[1] * vy + R.m[2] * vz;
+  oy = R.m[3] * vx + R.m[4] * vy + R.m[5] * vz;
+  oz = R.m[6] * vx + R.m[7] * vy + R.m[8] * vz;
 }
 
 // Ask for the next block's poses while this one is computed: the second ends of a block's
@@ -67,17 +82,15 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double* a = pose + kPoseSize * bk.first[l];
     const double* b = pose + kPoseSize * bk.second[l];
     __builtin_prefetch(a);
-    __builtin_prefetch(a + 8);
     __builtin_prefetch(b);
-    __builtin_prefetch(b + 8);
   }
 }
 
 // One block of W beams: lanes computed with the small-angle series; exact[l] = 1 where the
 // lane must be recomputed by beam_loads() (angle beyond the series range).
 [[gnu::noinline]] void evaluate_block(const double* __restrict pose, const BeamBatch::Block& bk,
-                    const std::uint8_t* __restrict live, double E, double G,
-                    double* __restrict out, std::int64_t* __restrict exact) {
+                                      const std::uint8_t* __restrict live, double E, double G,
+                                      double* __restrict out, std::int64_t* __restrict exact) {
   // The flags as 64-bit lanes, the width of the doubles: narrower lanes would make the
   // compiler pick a vector length above W for the whole loop and give up.
   std::int64_t on_[W];
@@ -98,10 +111,11 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double nx = dx * iL, ny = dy * iL, nz = dz * iL;
     // 2. End directions in the world frame and their rotation relative to the chord.
     // Both ends rotate the same n0 (and below t0): e_k = (R_k R_k0ᵀ) n0.
+    const Rot R1 = rotation_of(A, l), R2 = rotation_of(B, l);
     const double n0x = bk.n0[0][l], n0y = bk.n0[1][l], n0z = bk.n0[2][l];
     double e1x, e1y, e1z, e2x, e2y, e2z;
-    rotate(A, l, n0x, n0y, n0z, e1x, e1y, e1z);
-    rotate(B, l, n0x, n0y, n0z, e2x, e2y, e2z);
+    rotate(R1, n0x, n0y, n0z, e1x, e1y, e1z);
+    rotate(R2, n0x, n0y, n0z, e2x, e2y, e2z);
     // θ_k = angle(n, e_k) · unit(n × e_k) = (n × e_k) · atan(s/c)/s.
     const double a1x = ny * e1z - nz * e1y, a1y = nz * e1x - nx * e1z, a1z = nx * e1y - ny * e1x;
     const double a2x = ny * e2z - nz * e2y, a2y = nz * e2x - nx * e2z, a2z = nx * e2y - ny * e2x;
@@ -119,8 +133,8 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     // 3. Twist: angle between the reference perpendiculars projected on the plane ⊥ n.
     const double t0x = bk.t0[0][l], t0y = bk.t0[1][l], t0z = bk.t0[2][l];
     double p1x, p1y, p1z, p2x, p2y, p2z;
-    rotate(A, l, t0x, t0y, t0z, p1x, p1y, p1z);
-    rotate(B, l, t0x, t0y, t0z, p2x, p2y, p2z);
+    rotate(R1, t0x, t0y, t0z, p1x, p1y, p1z);
+    rotate(R2, t0x, t0y, t0z, p2x, p2y, p2z);
     const double pn1 = p1x * nx + p1y * ny + p1z * nz;
     const double pn2 = p2x * nx + p2y * ny + p2z * nz;
     const double u1x = p1x - pn1 * nx, u1y = p1y - pn1 * ny, u1z = p1z - pn1 * nz;
@@ -178,8 +192,7 @@ BeamRef ref_of(const BeamBatch::Block& bk, int l) {
 BeamEnd end_of(const ElementPose& p) {
   BeamEnd e;
   e.position = Vec3(p.x[0], p.x[1], p.x[2]);
-  for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) e.rotation(a, c) = p.r[3 * a + c];
+  e.rotation = Quat(p.q[0], p.q[1], p.q[2], p.q[3]).toRotationMatrix();
   return e;
 }
 

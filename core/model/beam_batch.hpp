@@ -17,10 +17,13 @@
 
 namespace granosim {
 
-// Position and body→world rotation (row-major) of one element, refreshed once per step.
-struct alignas(32) ElementPose {
+// Position and body→world rotation of one element, refreshed once per step: the rotation as
+// its unit quaternion (w, x, y, z), so that a pose is 8 doubles, one 64-byte cache line (the
+// force loop reads the poses of a block's second ends from all over the element array).
+struct alignas(64) ElementPose {
   double x[3];
-  double r[9];
+  double q[4];  // w, x, y, z
+  double pad;
 };
 
 class BeamBatch {
@@ -57,18 +60,20 @@ class BeamBatch {
   std::size_t block_count() const { return blocks_.size(); }
 
  private:
-  std::vector<Block> blocks_;     // beams [kLanes·k, kLanes·(k+1)); the last may be partial
+  std::vector<Block> blocks_;  // beams [kLanes·k, kLanes·(k+1)); the last may be partial
   std::size_t n_beams_ = 0;
-  std::vector<Quat> inverse0_;    // R_k0ᵀ as quaternions; empty when every R_k0 = I
+  std::vector<Quat> inverse0_;  // R_k0ᵀ as quaternions; empty when every R_k0 = I
 };
 
 // Pose of element i from its position and orientation.
 inline ElementPose pose_of(const Vec3& x, const Quat& q) {
-  const Mat3 r = q.toRotationMatrix();
   ElementPose p;
   for (int k = 0; k < 3; ++k) p.x[k] = x[k];
-  for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) p.r[3 * a + c] = r(a, c);
+  p.q[0] = q.w();
+  p.q[1] = q.x();
+  p.q[2] = q.y();
+  p.q[3] = q.z();
+  p.pad = 0.0;
   return p;
 }
 
