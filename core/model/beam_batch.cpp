@@ -25,10 +25,48 @@ inline double atan_ratio(double t2) {
 constexpr int kPoseSize = static_cast<int>(sizeof(ElementPose) / sizeof(double));
 static_assert(kPoseSize == 8 && W % 4 == 0);
 
+#if defined(__AVX512F__)
+// The shuffles with an all-ones mask: GCC 12's unmasked intrinsics pass _mm512_undefined_pd()
+// and trip -Wuninitialized (a false positive); the instructions are the same.
+inline __m512d unpacklo(__m512d a, __m512d b) { return _mm512_mask_unpacklo_pd(a, 0xff, a, b); }
+inline __m512d unpackhi(__m512d a, __m512d b) { return _mm512_mask_unpackhi_pd(a, 0xff, a, b); }
+template <int Imm>
+inline __m512d shuffle128(__m512d a, __m512d b) {
+  return _mm512_mask_shuffle_f64x2(a, 0xff, a, b, Imm);
+}
+
+// 8 × 8 transpose in registers: rows r[l] in, columns r[c] out (three shuffle stages).
+inline void transpose8(__m512d (&r)[8]) {
+  __m512d t[8], u[8];
+  for (int k = 0; k < 8; k += 2) {
+    t[k] = unpacklo(r[k], r[k + 1]);      // columns 0, 2, 4, 6 of rows k, k + 1
+    t[k + 1] = unpackhi(r[k], r[k + 1]);  // columns 1, 3, 5, 7
+  }
+  for (int h = 0; h < 2; ++h) {                       // h = 0: even columns, 1: odd columns
+    u[4 * h + 0] = shuffle128<0x88>(t[h], t[h + 2]);  // 128-bit lanes 0, 2
+    u[4 * h + 1] = shuffle128<0xdd>(t[h], t[h + 2]);  // lanes 1, 3
+    u[4 * h + 2] = shuffle128<0x88>(t[h + 4], t[h + 6]);
+    u[4 * h + 3] = shuffle128<0xdd>(t[h + 4], t[h + 6]);
+    r[h + 0] = shuffle128<0x88>(u[4 * h + 0], u[4 * h + 2]);  // column h
+    r[h + 4] = shuffle128<0xdd>(u[4 * h + 0], u[4 * h + 2]);  // column h + 4
+    r[h + 2] = shuffle128<0x88>(u[4 * h + 1], u[4 * h + 3]);  // column h + 2
+    r[h + 6] = shuffle128<0xdd>(u[4 * h + 1], u[4 * h + 3]);  // column h + 6
+  }
+}
+#endif
+
 // out[k][l] = pose[idx[l]][k]: the poses of W elements in lane order.
 inline void transpose_poses(const double* __restrict pose, const Index* idx,
                             double (*__restrict out)[W]) {
-#if defined(__AVX2__)
+#if defined(__AVX512F__)
+  // A pose is one vector of 8 doubles: 8 rows in, 8 full-width columns out (stored whole,
+  // so that the vector loop's loads of them are forwarded from single stores).
+  static_assert(W == 8 && kPoseSize == 8);
+  __m512d r[8];
+  for (int l = 0; l < W; ++l) r[l] = _mm512_load_pd(pose + kPoseSize * idx[l]);
+  transpose8(r);
+  for (int c = 0; c < kPoseSize; ++c) _mm512_store_pd(out[c], r[c]);
+#elif defined(__AVX2__)
   // 4 × 4 blocks: 4 elements' rows of 4 doubles in, 4 columns out (unpack + lane permute).
   for (int l = 0; l < W; l += 4) {
     const double* p0 = pose + kPoseSize * idx[l];
@@ -49,6 +87,23 @@ inline void transpose_poses(const double* __restrict pose, const Index* idx,
 #else
   for (int l = 0; l < W; ++l)
     for (int k = 0; k < kPoseSize; ++k) out[k][l] = pose[kPoseSize * idx[l] + k];
+#endif
+}
+
+// The lanes' loads o[k][l] (k: the 9 doubles of BeamEndLoads) to the records out[9 l + k].
+inline void store_loads(const double (*__restrict o)[W], double* __restrict out) {
+#if defined(__AVX512F__)
+  // Components 0–7 transposed in registers, each record's first 8 doubles stored at once.
+  __m512d r[8];
+  for (int k = 0; k < 8; ++k) r[k] = _mm512_load_pd(o[k]);
+  transpose8(r);
+  for (int l = 0; l < W; ++l) {
+    _mm512_storeu_pd(out + 9 * l, r[l]);
+    out[9 * l + 8] = o[8][l];
+  }
+#else
+  for (int l = 0; l < W; ++l)
+    for (int k = 0; k < 9; ++k) out[9 * l + k] = o[k][l];
 #endif
 }
 
@@ -101,6 +156,7 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   alignas(64) double B[kPoseSize][W];
   transpose_poses(pose, bk.first, A);
   transpose_poses(pose, bk.second, B);
+  alignas(64) double o[9][W];  // the lanes' BeamEndLoads, component by component
   constexpr double pi = std::numbers::pi;
 #pragma omp simd simdlen(8)
   for (int l = 0; l < W; ++l) {
@@ -165,17 +221,18 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double f1y = N * ny + (nz * sx - nx * sz) * iL;
     const double f1z = N * nz + (nx * sy - ny * sx) * iL;
     // BeamEndLoads of the lane: force1, torque1, torque2.
-    out[9 * l + 0] = on ? f1x : 0.0;
-    out[9 * l + 1] = on ? f1y : 0.0;
-    out[9 * l + 2] = on ? f1z : 0.0;
-    out[9 * l + 3] = on ? Mt * nx - m1x : 0.0;
-    out[9 * l + 4] = on ? Mt * ny - m1y : 0.0;
-    out[9 * l + 5] = on ? Mt * nz - m1z : 0.0;
-    out[9 * l + 6] = on ? -m2x - Mt * nx : 0.0;
-    out[9 * l + 7] = on ? -m2y - Mt * ny : 0.0;
-    out[9 * l + 8] = on ? -m2z - Mt * nz : 0.0;
+    o[0][l] = on ? f1x : 0.0;
+    o[1][l] = on ? f1y : 0.0;
+    o[2][l] = on ? f1z : 0.0;
+    o[3][l] = on ? Mt * nx - m1x : 0.0;
+    o[4][l] = on ? Mt * ny - m1y : 0.0;
+    o[5][l] = on ? Mt * nz - m1z : 0.0;
+    o[6][l] = on ? -m2x - Mt * nx : 0.0;
+    o[7][l] = on ? -m2y - Mt * ny : 0.0;
+    o[8][l] = on ? -m2z - Mt * nz : 0.0;
     exact[l] = static_cast<std::int64_t>(on & !(ok1 & ok2 & okp));
   }
+  store_loads(o, out);
 }
 
 BeamRef ref_of(const BeamBatch::Block& bk, int l) {
