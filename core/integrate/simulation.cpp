@@ -2,10 +2,6 @@
 
 #include <omp.h>
 
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -250,24 +246,6 @@ inline void Simulation::drift_one(std::size_t i, double extra) {
   // Renormalised: a product of unit quaternions is unit to round-off, |q|² = 1 + ε with
   // ε ~ 1e-16, where one Newton step for 1/√(1 + ε), (3 − |q|²)/2, is exact to O(ε²) and
   // needs no square root or division (this drift is a chain of dependent operations).
-#if defined(__SSE2__)
-  // The same operations as q.squaredNorm() and q.coeffs() *= s, on the two halves (x, y) and
-  // (z, w) that Eigen's quaternion product stores: read back as one full-width vector, they
-  // stalled store forwarding (a quarter of this function's time).
-  const __m128d xy = _mm_loadu_pd(&q.x()), zw = _mm_loadu_pd(&q.z());
-  __m128d sxy = _mm_mul_pd(xy, xy), szw = _mm_mul_pd(zw, zw);
-  // Keep the squares rounded as squaredNorm() rounds them (no fused multiply-add).
-  asm("" : "+x"(sxy), "+x"(szw));
-  const __m128d s = _mm_add_pd(sxy, szw);  // (x² + z², y² + w²)
-  const double n2 = _mm_cvtsd_f64(s) + _mm_cvtsd_f64(_mm_unpackhi_pd(s, s));
-  if (std::abs(n2 - 1.0) < 1e-8) {
-    const __m128d c = _mm_set1_pd(0.5 * (3.0 - n2));
-    _mm_storeu_pd(&el.orientation[i].x(), _mm_mul_pd(xy, c));
-    _mm_storeu_pd(&el.orientation[i].z(), _mm_mul_pd(zw, c));
-    return;
-  }
-  el.orientation[i] = q.normalized();
-#else
   const double n2 = q.squaredNorm();
   if (std::abs(n2 - 1.0) < 1e-8) {
     q.coeffs() *= 0.5 * (3.0 - n2);
@@ -275,7 +253,6 @@ inline void Simulation::drift_one(std::size_t i, double extra) {
     q.normalize();
   }
   el.orientation[i] = q;
-#endif
 }
 
 void Simulation::kick(double h) {
