@@ -1,7 +1,8 @@
 // granosim: the thin command-line front end (DESIGN.md 1). Parses, dispatches, maps errors
 // to exit codes: 0 success, 1 internal error, 2 bad input, 3 numerical failure.
-#include <CLI/CLI.hpp>
+#include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -44,8 +45,8 @@ int dispatch(int argc, char** argv) {
   add_common(check, a, false);
   auto* sample = app.add_subcommand("sample", "Build the deck's sample and save it to HDF5");
   add_common(sample, a, true);
-  auto* calibrate = app.add_subcommand("calibrate",
-                                       "Fit beam parameters to macroscopic targets (tensile)");
+  auto* calibrate =
+      app.add_subcommand("calibrate", "Fit beam parameters to macroscopic targets (tensile)");
   add_common(calibrate, a, true);
   app.add_subcommand("schema", "List every deck key: type, unit, default, range, meaning");
 
@@ -77,10 +78,18 @@ int dispatch(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Idle OpenMP threads sleep instead of spinning (unless the user chose otherwise): with
-  // more runnable threads than cores (batch jobs, CI, a busy workstation) spinning threads
-  // steal the cores the others need and runs slow down many-fold. Results do not change.
-  setenv("OMP_WAIT_POLICY", "passive", 0);
+  // Idle OpenMP threads spin briefly, then sleep, unless the user chose a policy. libgomp
+  // reads its environment before main() runs, so the choice is made by running this binary
+  // again with it set. Measured on scripts/bench's deck at 2 threads on this 2-core machine
+  // (medians): libgomp's default spin (about 3 ms) is 8 % faster than sleeping at once on
+  // one run, but with two such runs at once (batch jobs, CI, a busy workstation) the
+  // spinning threads steal the cores the others need: 1.6–3.2 x the wall time of sleeping
+  // at once. 10 000 spins cost 5 % there. Results do not change.
+  if (!std::getenv("OMP_WAIT_POLICY") && !std::getenv("GOMP_SPINCOUNT")) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    setenv("GOMP_SPINCOUNT", "10000", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: go on with libgomp's defaults
+  }
   try {
     return dispatch(argc, argv);
   } catch (const granosim::UserError& e) {

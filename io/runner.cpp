@@ -7,14 +7,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "core/integrate/simulation.hpp"
-#include "core/model/failure.hpp"
 #include "core/measure/indentation.hpp"
 #include "core/measure/observers.hpp"
+#include "core/model/failure.hpp"
 #include "core/scene/assemble.hpp"
 #include "core/scene/mechanical_test.hpp"
 #include "core/scene/scene.hpp"
@@ -97,7 +98,8 @@ void criteria_to_summary(Summary& s, const std::vector<std::string>& misses) {
 // A warning on stderr per criterion missed: the run goes on, but the sample is not one the
 // calibrated parameters are known to transfer to (paper section 2.2).
 void warn_criteria(const std::vector<std::string>& misses) {
-  for (const auto& m : misses) std::cerr << "granosim: warning: sample misses a geometric criterion: " << m << "\n";
+  for (const auto& m : misses)
+    std::cerr << "granosim: warning: sample misses a geometric criterion: " << m << "\n";
 }
 
 void print_report(std::ostream& os, const SampleReport& r) {
@@ -129,8 +131,8 @@ class Progress {
     // a test's max_strain, max_steps); ruin or failure usually ends the run before it, so
     // the time left is an upper bound.
     std::fprintf(stderr, "%s[%3.0f%%] step %lld, t = %.4g s, %.0f steps/s, ETA <= %.0f s%s",
-                 tty_ ? "\r" : "", 100.0 * frac, static_cast<long long>(sim.step), sim.time,
-                 sps, sps > 0 ? remaining / sps : 0.0, tty_ ? "   " : "\n");
+                 tty_ ? "\r" : "", 100.0 * frac, static_cast<long long>(sim.step), sim.time, sps,
+                 sps > 0 ? remaining / sps : 0.0, tty_ ? "   " : "\n");
     shown_ = true;
   }
   void done() {
@@ -215,11 +217,11 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   print_report(std::cout, sample.report);
   const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
   warn_criteria(misses);
-  std::printf("time step %.4g s (%s; stability estimate sqrt(m/k) = %.4g s, ratio %.3f), "
-              "%lld steps max, %d threads, output in %s\n",
-              sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
-              sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads,
-              dir.c_str());
+  std::printf(
+      "time step %.4g s (%s; stability estimate sqrt(m/k) = %.4g s, ratio %.3f), "
+      "%lld steps max, %d threads, output in %s\n",
+      sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
+      sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads, dir.c_str());
   std::fflush(stdout);
 
   std::vector<double> row(columns.size());
@@ -241,6 +243,12 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("run.time_step_s", sim.dt);
   summary.set("run.stability_estimate_s", sim.dt_stable);
   summary.set("run.threads", static_cast<std::int64_t>(threads));
+  // How idle OpenMP threads waited (app/main.cpp chooses when the user did not): timings
+  // depend on it.
+  const char* policy = std::getenv("OMP_WAIT_POLICY");
+  const char* spins = std::getenv("GOMP_SPINCOUNT");
+  summary.set("run.omp_wait_policy", std::string(policy ? policy : "unset"));
+  summary.set("run.gomp_spincount", std::string(spins ? spins : "unset"));
   RunResult res;
   try {
     res = sim.run();
@@ -253,8 +261,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     summary.set("run.steps", sim.step);
     write_failure(sim, dir, summary);
     summary.write((fs::path(dir) / "summary.yaml").string());
-    std::cerr << "granosim: " << e.what() << "\n(last state written to " << dir
-              << "/fields.h5)\n";
+    std::cerr << "granosim: " << e.what() << "\n(last state written to " << dir << "/fields.h5)\n";
     return 3;
   }
   progress.done();
@@ -305,7 +312,8 @@ int sample_config(const RunConfig& config, const std::string& deck_path, const R
   // Criteria as CSV: cardinal histogram and beam directions (for scripts/plot_fabric).
   std::vector<std::vector<double>> hist;
   for (std::size_t k = 0; k < sample.report.cardinal_histogram.size(); ++k)
-    hist.push_back({static_cast<double>(k), static_cast<double>(sample.report.cardinal_histogram[k])});
+    hist.push_back(
+        {static_cast<double>(k), static_cast<double>(sample.report.cardinal_histogram[k])});
   write_csv_table((fs::path(dir) / "cardinal_histogram.csv").string(), {"beams", "elements"}, hist);
   std::vector<std::vector<double>> dirs;
   for (const Vec3& n : beam_directions(sample)) dirs.push_back({n.x(), n.y(), n.z()});

@@ -1,9 +1,6 @@
 // End-to-end tests of the granosim binary: decks check, bad input exit codes, outputs,
 // determinism across thread counts, the stability guard, deck regression.
 #include <catch2/catch.hpp>
-
-#include "cli_support.hpp"
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_support.hpp"
 #include "io/csv.hpp"
 
 namespace fs = std::filesystem;
@@ -83,15 +81,18 @@ TEST_CASE("cli: bad command line and missing deck exit with code 2", "[cli]") {
   auto r = run_cli("run /nonexistent/deck.yaml");
   CHECK(r.code == 2);
   CHECK_THAT(r.output, Catch::Contains("/nonexistent/deck.yaml"));
-  auto s = run_cli("run " + kSource + "/decks/bar_pull.yaml --set beam.young_modulus=\"3 furlong\"");
+  auto s =
+      run_cli("run " + kSource + "/decks/bar_pull.yaml --set beam.young_modulus=\"3 furlong\"");
   CHECK(s.code == 2);
   CHECK_THAT(s.output, Catch::Contains("furlong"));
 }
 
 TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cli][output]") {
   const std::string out = scratch("outputs");
-  auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=600 "
-                    "--set output.field_every=300 --out " + out);
+  auto r = run_cli("run " + kSource +
+                   "/decks/bar_pull.yaml --quiet --set stop.max_steps=600 "
+                   "--set output.field_every=300 --out " +
+                   out);
   INFO(r.output);
   REQUIRE(r.code == 0);
   for (const char* f : {"curves.csv", "fields.h5", "fields.xmf", "summary.yaml"})
@@ -103,7 +104,9 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
   // Read the fields back with h5py (Debian python3-h5py): 3 snapshots, shapes and ids.
   const std::string py =
       "/usr/bin/python3 -c \"import h5py,sys,numpy as np\n"
-      "f=h5py.File('" + out + "/fields.h5','r')\n"
+      "f=h5py.File('" +
+      out +
+      "/fields.h5','r')\n"
       "s=sorted(f['snapshots'].keys())\n"
       "assert len(s)==3, s\n"
       "g=f['snapshots'][s[-1]]\n"
@@ -117,12 +120,38 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
   CHECK(std::system(py.c_str()) == 0);
 }
 
+// app/main.cpp: without a user choice, idle OpenMP threads spin briefly then sleep (set by
+// running the binary again, since libgomp reads its environment before main); a user's
+// OMP_WAIT_POLICY is kept. summary.yaml records what the run had.
+TEST_CASE("cli: the OpenMP wait policy is bounded spinning unless the user sets one", "[cli]") {
+  const std::string bin = GRANOSIM_BINARY;
+  const auto summary_with = [&](const std::string& env, const std::string& name) {
+    const std::string out = scratch(name);
+    const std::string cmd = "env " + env + " " + bin + " run " + kSource +
+                            "/decks/bar_pull.yaml --quiet --set stop.max_steps=10 --out " + out +
+                            " > /dev/null 2>&1";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    std::ifstream f(out + "/summary.yaml");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
+  const std::string unset = summary_with("-u OMP_WAIT_POLICY -u GOMP_SPINCOUNT", "wait_unset");
+  CHECK_THAT(unset, Catch::Contains("omp_wait_policy: \"passive\""));
+  CHECK_THAT(unset, Catch::Contains("gomp_spincount: \"10000\""));
+  const std::string user = summary_with("-u GOMP_SPINCOUNT OMP_WAIT_POLICY=active", "wait_user");
+  CHECK_THAT(user, Catch::Contains("omp_wait_policy: \"active\""));
+  CHECK_THAT(user, Catch::Contains("gomp_spincount: \"unset\""));
+}
+
 TEST_CASE("cli: identical curves for 1 and 2 threads", "[cli][determinism]") {
   std::string csv[2];
   for (int t = 1; t <= 2; ++t) {
     const std::string out = scratch("threads" + std::to_string(t));
-    auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=1500 "
-                      "--set output.fields=false --threads " + std::to_string(t) + " --out " + out);
+    auto r = run_cli("run " + kSource +
+                     "/decks/bar_pull.yaml --quiet --set stop.max_steps=1500 "
+                     "--set output.fields=false --threads " +
+                     std::to_string(t) + " --out " + out);
     REQUIRE(r.code == 0);
     csv[t - 1] = slurp(out + "/curves.csv");
   }
@@ -132,8 +161,10 @@ TEST_CASE("cli: identical curves for 1 and 2 threads", "[cli][determinism]") {
 
 TEST_CASE("cli: a time step above the stability limit exits with code 3", "[cli][guard]") {
   const std::string out = scratch("unstable");
-  auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set integrator.time_step=\"2 ns\" "
-                    "--set stop.max_steps=5000 --out " + out);
+  auto r = run_cli("run " + kSource +
+                   "/decks/bar_pull.yaml --quiet --set integrator.time_step=\"2 ns\" "
+                   "--set stop.max_steps=5000 --out " +
+                   out);
   INFO(r.output);
   CHECK(r.code == 3);
   CHECK_THAT(r.output, Catch::Contains("time step"));
@@ -149,8 +180,10 @@ TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regr
   // (round-off noise in a column that is physically zero, e.g. a transverse displacement).
   // The run is deterministic; the tolerance absorbs compiler/libm/FMA differences only.
   const std::string out = scratch("regression_bar");
-  auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=2000 "
-                    "--set output.fields=false --out " + out);
+  auto r = run_cli("run " + kSource +
+                   "/decks/bar_pull.yaml --quiet --set stop.max_steps=2000 "
+                   "--set output.fields=false --out " +
+                   out);
   REQUIRE(r.code == 0);
   std::vector<std::string> ref_cols, cols;
   auto ref = granosim::read_csv(kSource + "/tests/reference/bar_pull.csv", ref_cols);
