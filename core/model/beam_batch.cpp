@@ -315,7 +315,7 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
   double* out = beams.load.data()->force1.data();  // 9 doubles per beam (BeamEndLoads)
   const auto scalar = [&](const Block& bk, int l, std::size_t b) {
     if (!beams.intact[b]) {
-      beams.load[b] = BeamEndLoads{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+      beams.load[b] = BeamEndLoads::zero();
       return;
     }
     const BeamLoads L =

@@ -30,7 +30,7 @@ void Beams::resize(std::size_t n) {
   second.resize(n, 0);
   ref.resize(n);
   intact.resize(n, 1);
-  load.resize(n, BeamEndLoads{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
+  load.resize(n, BeamEndLoads::zero());
 }
 
 Incidence Incidence::build(std::size_t n_elements, const Beams& beams) {

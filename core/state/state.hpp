@@ -42,6 +42,7 @@ struct BeamEndLoads {
   Vec3 force1;   // N, force on element 1 (element 2 gets -force1)
   Vec3 torque1;  // N·m, torque on element 1
   Vec3 torque2;  // N·m, torque on element 2
+  static BeamEndLoads zero() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}; }
 };
 static_assert(sizeof(BeamEndLoads) == 9 * sizeof(double), "loads are read as 9 packed doubles");
 
