@@ -1,12 +1,13 @@
 // Integrator tests (DESIGN.md 3.3): rotation update, order of accuracy, energy conservation,
 // damping laws, stability guard, thread-count determinism.
-#include <catch2/catch.hpp>
 #include <omp.h>
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
 
 #include "core/measure/observers.hpp"
+#include "core/model/failure.hpp"
 #include "core/scene/boundary.hpp"
 #include "core/state/error.hpp"
 #include "support.hpp"
@@ -32,8 +33,7 @@ double axial_omega(const Simulation& sim) {
 
 }  // namespace
 
-TEST_CASE("integrator: free rotation keeps a unit quaternion and the exact angle",
-          "[integrator]") {
+TEST_CASE("integrator: free rotation keeps a unit quaternion and the exact angle", "[integrator]") {
   RunConfig c = basic_config();
   c.integrator.auto_time_step = false;
   c.integrator.time_step = 1e-3;
@@ -75,8 +75,7 @@ TEST_CASE("integrator: velocity Verlet is second-order on an oscillator", "[inte
   CHECK(errors[1] / errors[2] == Approx(4.0).epsilon(0.1));
 }
 
-TEST_CASE("integrator: undamped bonded lattice conserves energy over 1e5 steps",
-          "[integrator]") {
+TEST_CASE("integrator: undamped bonded lattice conserves energy over 1e5 steps", "[integrator]") {
   RunConfig c = basic_config();
   auto s = test::cubic_sample(3, 2e-6);
   Simulation sim = make_sim(s, c);
@@ -168,7 +167,8 @@ TEST_CASE("integrator: beta damping decays at the designed rate", "[integrator][
       envelope = std::max(envelope, std::sqrt(x * x + v * v / (w * w)));
     }
   }
-  const double expected = std::pow(1.0 + h * h * (1.0 - 3.0) / 2.0, 0.5 * steps);  // envelope peaks at the window start
+  const double expected =
+      std::pow(1.0 + h * h * (1.0 - 3.0) / 2.0, 0.5 * steps);  // envelope peaks at the window start
   CHECK(envelope / amp == Approx(expected).epsilon(0.03));
   CHECK(envelope / amp < 0.2);  // it really damps
 }
@@ -227,4 +227,44 @@ TEST_CASE("integrator: results are identical for 1 and 2 threads", "[integrator]
   for (std::size_t i = 0; i < results[0].size(); ++i)
     identical = identical && (results[0][i].array() == results[1][i].array()).all();
   CHECK(identical);
+}
+
+// The gather (Simulation::beam_forces) sums each element's beam records in incidence order,
+// two elements interleaved: the result must be, bit for bit, the plain sum in that order.
+TEST_CASE("integrator: element loads are the beam records summed in incidence order",
+          "[integrator][determinism]") {
+  RunConfig c = basic_config();
+  for (const bool with_virial : {false, true}) {
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      Simulation sim = make_sim(test::cubic_sample(9, 2e-6), c);
+      sim.compute_virial = with_virial;
+      // A deformed, rotated state with unequal loads everywhere.
+      for (std::size_t i = 0; i < sim.el.size(); ++i) {
+        const double u = static_cast<double>((i * 7919) % 101) / 101.0 - 0.5;
+        sim.el.position[i] += 2e-8 * Vec3(u, -0.7 * u, 0.3 - u);
+        sim.el.orientation[i] =
+            (sim.el.orientation[i] * Quat(Eigen::AngleAxisd(1e-3 * u, Vec3(1, 2, -1).normalized())))
+                .normalized();
+      }
+      sim.beams.intact[3] = 0;  // a broken beam: zero record, out of the virial
+      sim.compute_forces();
+      bool identical = true;
+      for (std::size_t i = 0; i < sim.el.size(); ++i) {
+        Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+        for (std::size_t k = sim.incidence.offset[i]; k < sim.incidence.offset[i + 1]; ++k) {
+          const BeamEndLoads& ld = sim.beams.load[static_cast<std::size_t>(sim.incidence.beam[k])];
+          const bool second = sim.incidence.side[k] != 0;
+          f += second ? Vec3(-ld.force1) : ld.force1;
+          t += second ? ld.torque2 : ld.torque1;
+        }
+        identical = identical && (f.array() == sim.el.force[i].array()).all() &&
+                    (t.array() == sim.el.torque[i].array()).all();
+        if (with_virial) identical = identical && sim.virial[i] == detail::virial_trace(sim, i);
+      }
+      CHECK(identical);
+      CHECK(sim.el.force[0].norm() > 0.0);
+    }
+  }
+  omp_set_num_threads(omp_get_num_procs());
 }

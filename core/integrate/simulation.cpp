@@ -2,6 +2,10 @@
 
 #include <omp.h>
 
+#if defined(__AVX512VL__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -163,7 +167,69 @@ void Simulation::gather_loads(std::size_t i) {
   if (Virial) virial[i] = s;
 }
 
+// gather(i) and gather(j) with their two sums interleaved in one loop. Each sum is a chain
+// of dependent additions (its order is fixed), so one element alone leaves the floating-point
+// units idle while an addition's latency passes; two independent chains fill them. The
+// operations per element are those of gather_loads<false>: f ← fma(±1, force1, f) (exact
+// multiplication, so one rounding as in f + (±force1)) and t ← t + torque, lane by lane on 256-
+// bit vectors whose fourth lane is masked to zero. Same bits as two gather() calls.
+void Simulation::gather_two(std::size_t i, std::size_t j) {
+  if (compute_virial) {
+    gather_pair<true>(i, j);
+  } else {
+    gather_pair<false>(i, j);
+  }
+}
+
+template <bool Virial>
+void Simulation::gather_pair(std::size_t i, std::size_t j) {
+#if defined(__AVX512VL__) && defined(__FMA__)
+  const double* L = beams.load.data()->force1.data();  // 9 packed doubles per beam
+  const Index* beam = incidence.beam.data();
+  const std::uint8_t* side = incidence.side.data();
+  constexpr __mmask8 k3 = 0x7;
+  const auto add = [&](std::size_t k, const Vec3& x, __m256d& f, __m256d& t, double& v) {
+    const auto b = static_cast<std::size_t>(beam[k]);
+    const double* r = L + 9 * b;
+    const int s = side[k];
+    f = _mm256_fmadd_pd(_mm256_set1_pd(static_cast<double>(1 - 2 * s)),
+                        _mm256_maskz_loadu_pd(k3, r), f);
+    t = _mm256_add_pd(t, _mm256_maskz_loadu_pd(k3, r + 3 + 3 * s));
+    if (!Virial || !beams.intact[b]) return;
+    // As in gather_loads<true>: d_b = x_second − x_first seen from this end.
+    const Vec3 f1(r[0], r[1], r[2]);
+    const Vec3 d = s == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - x)
+                          : Vec3(x - el.position[static_cast<std::size_t>(beams.first[b])]);
+    v += d.dot(f1);
+  };
+  __m256d fi = _mm256_setzero_pd(), ti = _mm256_setzero_pd();
+  __m256d fj = _mm256_setzero_pd(), tj = _mm256_setzero_pd();
+  double vi = 0.0, vj = 0.0;
+  const Vec3 xi = el.position[i], xj = el.position[j];
+  std::size_t a = incidence.offset[i], b = incidence.offset[j];
+  const std::size_t ae = incidence.offset[i + 1], be = incidence.offset[j + 1];
+  for (; a < ae && b < be; ++a, ++b) {
+    add(a, xi, fi, ti, vi);
+    add(b, xj, fj, tj, vj);
+  }
+  for (; a < ae; ++a) add(a, xi, fi, ti, vi);
+  for (; b < be; ++b) add(b, xj, fj, tj, vj);
+  _mm256_mask_storeu_pd(el.force[i].data(), k3, fi);
+  _mm256_mask_storeu_pd(el.torque[i].data(), k3, ti);
+  _mm256_mask_storeu_pd(el.force[j].data(), k3, fj);
+  _mm256_mask_storeu_pd(el.torque[j].data(), k3, tj);
+  if (Virial) {
+    virial[i] = vi;
+    virial[j] = vj;
+  }
+#else
+  gather_loads<Virial>(i);
+  gather_loads<Virial>(j);
+#endif
+}
+
 void Simulation::beam_forces() {
+  constexpr std::size_t kNone = ~std::size_t{0};
   const std::size_t n_chunks = chunk_offset_.size() - 1;
   const std::size_t n_blocks = batch_.block_count();
 #pragma omp parallel
@@ -184,17 +250,25 @@ void Simulation::beam_forces() {
     for (std::size_t c = c0; c < c1; ++c) {
       batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
                              beams, beam_material);
+      std::size_t held = kNone;  // an element waiting for a partner in gather_two()
       for (std::size_t k = chunk_offset_[c]; k < chunk_offset_[c + 1]; ++k) {
         const auto i = static_cast<std::size_t>(chunk_element_[k]);
-        if (first_chunk_[i] >= c0) {
-          gather(i);
-        } else {
+        if (first_chunk_[i] < c0) {
           deferred.push_back(chunk_element_[k]);
+        } else if (held == kNone) {
+          held = i;
+        } else {
+          gather_two(held, i);
+          held = kNone;
         }
       }
+      if (held != kNone) gather(held);
     }
 #pragma omp barrier
-    for (const Index i : deferred) gather(static_cast<std::size_t>(i));
+    std::size_t k = 0;
+    for (; k + 1 < deferred.size(); k += 2)
+      gather_two(static_cast<std::size_t>(deferred[k]), static_cast<std::size_t>(deferred[k + 1]));
+    if (k < deferred.size()) gather(static_cast<std::size_t>(deferred[k]));
   }
 }
 
@@ -226,7 +300,9 @@ inline void Simulation::kick_one(std::size_t i, double h, bool local, double alp
 
 // Drift of element i over dt. Damped velocity Verlet (DESIGN.md 3.3): x += dt v + β dt²/2 a;
 // v already holds v + dt/2 a, so the extra term is (β − 1) dt²/2 a (0 for β = 1).
-inline void Simulation::drift_one(std::size_t i, double extra) {
+// Kept out of line: inlined into kick_drift(), the compiler fuses the position update's
+// multiply-adds differently (other bits, and Cundall damping amplifies them).
+__attribute__((noinline)) void Simulation::drift_one(std::size_t i, double extra) {
   const std::uint8_t mask = fixed[i];
   if (mask == kFixAll) return;
   const double h = dt;
@@ -246,12 +322,32 @@ inline void Simulation::drift_one(std::size_t i, double extra) {
   // Renormalised: a product of unit quaternions is unit to round-off, |q|² = 1 + ε with
   // ε ~ 1e-16, where one Newton step for 1/√(1 + ε), (3 − |q|²)/2, is exact to O(ε²) and
   // needs no square root or division (this drift is a chain of dependent operations).
+#if defined(__AVX512VL__) && defined(__FMA__)
+  // The product leaves q as two 128-bit halves (x, y) and (z, w); squaredNorm() would read
+  // them back as one 256-bit vector, a store-forwarding stall (a quarter of this drift). The
+  // same operations on the halves: |q|² = (x² + z²) + (y² + w²), Eigen's reduction order,
+  // with the squares rounded (the empty asm keeps the compiler from fusing them into the sum).
+  const __m128d lo = _mm_loadu_pd(q.coeffs().data()), hi = _mm_loadu_pd(q.coeffs().data() + 2);
+  __m128d sq_lo = _mm_mul_pd(lo, lo), sq_hi = _mm_mul_pd(hi, hi);
+  asm("" : "+x"(sq_lo), "+x"(sq_hi));
+  const __m128d sum = _mm_add_pd(sq_lo, sq_hi);
+  const double n2 = _mm_cvtsd_f64(sum) + _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
+  if (std::abs(n2 - 1.0) < 1e-8) {
+    const __m128d c = _mm_set1_pd(0.5 * (3.0 - n2));
+    double* out = el.orientation[i].coeffs().data();
+    _mm_storeu_pd(out, _mm_mul_pd(lo, c));
+    _mm_storeu_pd(out + 2, _mm_mul_pd(hi, c));
+    return;
+  }
+#else
   const double n2 = q.squaredNorm();
   if (std::abs(n2 - 1.0) < 1e-8) {
     q.coeffs() *= 0.5 * (3.0 - n2);
-  } else {
-    q.normalize();
+    el.orientation[i] = q;
+    return;
   }
+#endif
+  q.normalize();
   el.orientation[i] = q;
 }
 

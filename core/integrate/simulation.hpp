@@ -47,7 +47,7 @@ class Stage {
 
 struct RunResult {
   std::int64_t steps = 0;
-  double time = 0.0;         // s, simulated
+  double time = 0.0;  // s, simulated
   double wall_seconds = 0.0;
   std::string stop_reason;
 };
@@ -129,14 +129,17 @@ class Simulation {
   // threads' chunk ranges are gathered after a barrier. Sums are always taken in incidence
   // order, so the result does not depend on the thread count.
   static constexpr std::size_t kChunkBlocks = 64;
-  std::vector<std::size_t> chunk_offset_;   // CSR over chunks of the elements ready there
+  std::vector<std::size_t> chunk_offset_;  // CSR over chunks of the elements ready there
   std::vector<Index> chunk_element_;
-  std::vector<std::uint32_t> first_chunk_;  // per element: chunk of its first beam
+  std::vector<std::uint32_t> first_chunk_;    // per element: chunk of its first beam
   std::vector<std::vector<Index>> deferred_;  // per thread
   void build_gather_plan();
   void gather(std::size_t i);
+  void gather_two(std::size_t i, std::size_t j);  // gather(i), gather(j), interleaved
   template <bool Virial>
   void gather_loads(std::size_t i);
+  template <bool Virial>
+  void gather_pair(std::size_t i, std::size_t j);
   double guard_speed_ = 0.0;
 };
 
