@@ -230,7 +230,8 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
         bm.ref[b] = make_beam_ref(el, bm.first[b], bm.second[b], 0.6);
       }
       for (std::size_t b = 0; b < m; b += 9) bm.intact[b] = 0;
-      const BeamBatch batch(bm, el.orientation);
+      const BeamMaterial mat = BeamMaterial::from(kE, kNu);
+      const BeamBatch batch(bm, el.orientation, mat);
       // Deform: move and rotate every element.
       for (std::size_t i = 0; i < n; ++i) {
         el.position[i] += 1e-3 * kL * Vec3(u(g), u(g), u(g));
@@ -238,7 +239,6 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
             (Quat(Eigen::AngleAxisd(rot * u(g), random_unit(g))) * el.orientation[i]).normalized();
       }
       std::vector<ElementPose> pose(n);
-      const BeamMaterial mat = BeamMaterial::from(kE, kNu);
       batch.poses(el, pose);
       batch.evaluate_blocks(0, batch.block_count(), pose, bm, mat);
       for (std::size_t b = 0; b < m; ++b) {

@@ -81,7 +81,7 @@ Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
   position0 = el.position;
   fixed.assign(el.size(), 0);
   pose_.resize(el.size());
-  batch_ = BeamBatch(beams, el.orientation);
+  batch_ = BeamBatch(beams, el.orientation, beam_material);
   build_gather_plan();
   mean_stress.assign(el.size(), 0.0);
   critical_step.assign(el.size(), -1);

@@ -144,8 +144,8 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
 // One block of W beams: lanes computed with the small-angle series; exact[l] = 1 where the
 // lane must be recomputed by beam_loads() (angle beyond the series range).
 [[gnu::noinline]] void evaluate_block(const double* __restrict pose, const BeamBatch::Block& bk,
-                                      const std::uint8_t* __restrict live, double E, double G,
-                                      double* __restrict out, std::int64_t* __restrict exact) {
+                                      const std::uint8_t* __restrict live, double* __restrict out,
+                                      std::int64_t* __restrict exact) {
   // The flags as 64-bit lanes, the width of the doubles: narrower lanes would make the
   // compiler pick a vector length above W for the whole loop and give up.
   std::int64_t on_[W];
@@ -157,7 +157,6 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   transpose_poses(pose, bk.first, A);
   transpose_poses(pose, bk.second, B);
   alignas(64) double o[9][W];  // the lanes' BeamEndLoads, component by component
-  constexpr double pi = std::numbers::pi;
 #pragma omp simd simdlen(8)
   for (int l = 0; l < W; ++l) {
     // 1. Chord.
@@ -202,14 +201,12 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     const double psi = tt * atan_ratio(tt * tt);
     const bool okp = (xs > 0.0) & (std::abs(ys) <= 0.01 * xs);
     // 4. Internal loads.
-    const double r = bk.radius[l];
     const double L0 = bk.length0[l];
-    const double iL0 = 1.0 / L0;
-    const double r2 = r * r;
-    const double EA = E * pi * r2;
-    const double kb = 0.5 * E * pi * r2 * r2 * iL0;  // 2EI/L0, I = πr⁴/4
+    const double iL0 = bk.inv_length0[l];
+    const double EA = bk.axial[l];
+    const double kb = bk.bending[l];  // 2EI/L0, I = πr⁴/4
     const double N = EA * ((L - L0) * iL0);
-    const double Mt = 0.5 * G * pi * r2 * r2 * psi * iL0;  // GJψ/L0, J = πr⁴/2
+    const double Mt = bk.torsion[l] * psi * iL0;  // GJψ/L0, J = πr⁴/2
     const double m1x = kb * (2.0 * th1x + th2x), m1y = kb * (2.0 * th1y + th2y),
                  m1z = kb * (2.0 * th1z + th2z);
     const double m2x = kb * (th1x + 2.0 * th2x), m2y = kb * (th1y + 2.0 * th2y),
@@ -255,8 +252,11 @@ BeamEnd end_of(const ElementPose& p) {
 
 }  // namespace
 
-BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation) {
-  n_beams_ = beams.size();
+BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation,
+                     const BeamMaterial& mat)
+    : n_beams_(beams.size()), material_(mat) {
+  constexpr double pi = std::numbers::pi;
+  const double E = mat.young_modulus, G = mat.shear_modulus;
   bool identity = true;
   for (const Quat& q : orientation) identity = identity && q.coeffs() == Quat::Identity().coeffs();
   if (!identity) {
@@ -281,6 +281,14 @@ BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation) {
                        "(beams must be created stress-free)");
     bk.length0[l] = ref.length0;
     bk.radius[l] = ref.radius;
+    // As the kernel formed them before they were stored: same operands, same order.
+    const double r = ref.radius, L0 = ref.length0;
+    const double iL0 = 1.0 / L0;
+    const double r2 = r * r;
+    bk.inv_length0[l] = iL0;
+    bk.axial[l] = E * pi * r2;
+    bk.bending[l] = 0.5 * E * pi * r2 * r2 * iL0;
+    bk.torsion[l] = 0.5 * G * pi * r2 * r2;
     for (int c = 0; c < 3; ++c) {
       bk.n0[c][l] = n0[c];
       bk.t0[c][l] = t0[c];
@@ -311,6 +319,9 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
                                 const std::vector<ElementPose>& pose, Beams& beams,
                                 const BeamMaterial& mat) const {
   if (k0 >= k1) return;
+  GRANOSIM_CHECK(
+      mat.young_modulus == material_.young_modulus && mat.shear_modulus == material_.shear_modulus,
+      "beam batch evaluated with another material than its stiffnesses were formed with");
   const double* P = pose[0].x;
   double* out = beams.load.data()->force1.data();  // 9 doubles per beam (BeamEndLoads)
   const auto scalar = [&](const Block& bk, int l, std::size_t b) {
@@ -332,8 +343,7 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
     }
     if (k + 1 < k1) prefetch_poses(P, blocks_[k + 1]);
     std::int64_t exact[W];
-    evaluate_block(P, bk, beams.intact.data() + b0, mat.young_modulus, mat.shear_modulus,
-                   out + 9 * b0, exact);
+    evaluate_block(P, bk, beams.intact.data() + b0, out + 9 * b0, exact);
     for (int l = 0; l < W; ++l)
       if (exact[l]) scalar(bk, l, b0 + static_cast<std::size_t>(l));
   }

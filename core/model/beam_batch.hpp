@@ -33,10 +33,16 @@ class BeamBatch {
   // Reference data in the world frame of the reference state (the state the beams were
   // created in, stress-free): there both ends see the same chord n0 and perpendicular t0
   // (DESIGN.md 3.2: dir_k = R_k0ᵀ n0, perp_k = R_k0ᵀ t0), so one copy per beam suffices and
-  // the element rotation used is R_k R_k0ᵀ. 64 bytes per beam instead of 112.
+  // the element rotation used is R_k R_k0ᵀ. The section stiffnesses are products of the
+  // reference data and the material, formed once here in the kernel's own order of
+  // operations (so the same bits): 1/L0, EA, 2EI/L0 and GJ/2·2 before ψ/L0.
   struct alignas(64) Block {
     double length0[kLanes];
     double radius[kLanes];
+    double inv_length0[kLanes];  // 1/L0
+    double axial[kLanes];        // EA = Eπ r²
+    double bending[kLanes];      // 2EI/L0 = ½Eπ r⁴/L0
+    double torsion[kLanes];      // GJ = ½Gπ r⁴ (Mt = GJ ψ/L0)
     double n0[3][kLanes];
     double t0[3][kLanes];
     Index first[kLanes];
@@ -45,9 +51,10 @@ class BeamBatch {
 
   BeamBatch() = default;
   // Packs the reference data of every beam; `orientation` is the elements' orientation in
-  // the state the beams' reference data refer to (the initial state). Throws an internal
-  // error if a beam's two ends disagree on n0 or t0 there (a beam not created stress-free).
-  BeamBatch(const Beams& beams, const std::vector<Quat>& orientation);
+  // the state the beams' reference data refer to (the initial state); `mat` the material
+  // evaluate_blocks() will be called with. Throws an internal error if a beam's two ends
+  // disagree on n0 or t0 there (a beam not created stress-free).
+  BeamBatch(const Beams& beams, const std::vector<Quat>& orientation, const BeamMaterial& mat);
 
   // Pose of every element for evaluate_blocks(): position and R_k R_k0ᵀ. Work-shared: call inside
   // an OpenMP parallel region.
@@ -63,6 +70,7 @@ class BeamBatch {
   std::vector<Block> blocks_;  // beams [kLanes·k, kLanes·(k+1)); the last may be partial
   std::size_t n_beams_ = 0;
   std::vector<Quat> inverse0_;  // R_k0ᵀ as quaternions; empty when every R_k0 = I
+  BeamMaterial material_;       // the one the blocks' stiffnesses were formed with
 };
 
 // Pose of element i from its position and orientation.
