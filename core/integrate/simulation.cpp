@@ -167,22 +167,24 @@ void Simulation::gather_loads(std::size_t i) {
   if (Virial) virial[i] = s;
 }
 
-// gather(i) and gather(j) with their two sums interleaved in one loop. Each sum is a chain
-// of dependent additions (its order is fixed), so one element alone leaves the floating-point
-// units idle while an addition's latency passes; two independent chains fill them. The
-// operations per element are those of gather_loads<false>: f ← fma(±1, force1, f) (exact
-// multiplication, so one rounding as in f + (±force1)) and t ← t + torque, lane by lane on 256-
-// bit vectors whose fourth lane is masked to zero. Same bits as two gather() calls.
-void Simulation::gather_two(std::size_t i, std::size_t j) {
+// gather() of kGatherGroup elements with their sums interleaved in one loop. Each sum is a
+// chain of dependent additions (its order is fixed) over records scattered in memory, so one
+// element alone leaves the floating-point units idle while a load or an addition's latency
+// passes; independent chains fill them. The operations per element are those of
+// gather_loads<false>: f ← fma(±1, force1, f) (exact multiplication, so one rounding as in
+// f + (±force1)) and t ← t + torque, lane by lane on 256-bit vectors whose fourth lane is
+// masked to zero; the virial term as in gather_loads<true>. Same bits as gather() of each.
+void Simulation::gather_group(const std::size_t* ids) {
   if (compute_virial) {
-    gather_pair<true>(i, j);
+    gather_interleaved<true>(ids);
   } else {
-    gather_pair<false>(i, j);
+    gather_interleaved<false>(ids);
   }
 }
 
 template <bool Virial>
-void Simulation::gather_pair(std::size_t i, std::size_t j) {
+void Simulation::gather_interleaved(const std::size_t* ids) {
+  constexpr int K = kGatherGroup;
 #if defined(__AVX512VL__) && defined(__FMA__)
   const double* L = beams.load.data()->force1.data();  // 9 packed doubles per beam
   const Index* beam = incidence.beam.data();
@@ -202,34 +204,34 @@ void Simulation::gather_pair(std::size_t i, std::size_t j) {
                           : Vec3(x - el.position[static_cast<std::size_t>(beams.first[b])]);
     v += d.dot(f1);
   };
-  __m256d fi = _mm256_setzero_pd(), ti = _mm256_setzero_pd();
-  __m256d fj = _mm256_setzero_pd(), tj = _mm256_setzero_pd();
-  double vi = 0.0, vj = 0.0;
-  const Vec3 xi = el.position[i], xj = el.position[j];
-  std::size_t a = incidence.offset[i], b = incidence.offset[j];
-  const std::size_t ae = incidence.offset[i + 1], be = incidence.offset[j + 1];
-  for (; a < ae && b < be; ++a, ++b) {
-    add(a, xi, fi, ti, vi);
-    add(b, xj, fj, tj, vj);
+  __m256d f[K], t[K];
+  double v[K];
+  Vec3 x[K];
+  std::size_t k[K], end[K];
+  std::size_t common = ~std::size_t{0};
+  for (int e = 0; e < K; ++e) {
+    f[e] = _mm256_setzero_pd();
+    t[e] = _mm256_setzero_pd();
+    v[e] = 0.0;
+    x[e] = el.position[ids[e]];
+    k[e] = incidence.offset[ids[e]];
+    end[e] = incidence.offset[ids[e] + 1];
+    common = std::min(common, end[e] - k[e]);
   }
-  for (; a < ae; ++a) add(a, xi, fi, ti, vi);
-  for (; b < be; ++b) add(b, xj, fj, tj, vj);
-  _mm256_mask_storeu_pd(el.force[i].data(), k3, fi);
-  _mm256_mask_storeu_pd(el.torque[i].data(), k3, ti);
-  _mm256_mask_storeu_pd(el.force[j].data(), k3, fj);
-  _mm256_mask_storeu_pd(el.torque[j].data(), k3, tj);
-  if (Virial) {
-    virial[i] = vi;
-    virial[j] = vj;
+  for (std::size_t n = 0; n < common; ++n)
+    for (int e = 0; e < K; ++e) add(k[e] + n, x[e], f[e], t[e], v[e]);
+  for (int e = 0; e < K; ++e) {
+    for (std::size_t m = k[e] + common; m < end[e]; ++m) add(m, x[e], f[e], t[e], v[e]);
+    _mm256_mask_storeu_pd(el.force[ids[e]].data(), k3, f[e]);
+    _mm256_mask_storeu_pd(el.torque[ids[e]].data(), k3, t[e]);
+    if (Virial) virial[ids[e]] = v[e];
   }
 #else
-  gather_loads<Virial>(i);
-  gather_loads<Virial>(j);
+  for (int e = 0; e < K; ++e) gather_loads<Virial>(ids[e]);
 #endif
 }
 
 void Simulation::beam_forces() {
-  constexpr std::size_t kNone = ~std::size_t{0};
   const std::size_t n_chunks = chunk_offset_.size() - 1;
   const std::size_t n_blocks = batch_.block_count();
 #pragma omp parallel
@@ -250,25 +252,30 @@ void Simulation::beam_forces() {
     for (std::size_t c = c0; c < c1; ++c) {
       batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
                              beams, beam_material);
-      std::size_t held = kNone;  // an element waiting for a partner in gather_two()
+      std::size_t group[kGatherGroup];  // elements ready for gather_group()
+      int held = 0;
       for (std::size_t k = chunk_offset_[c]; k < chunk_offset_[c + 1]; ++k) {
         const auto i = static_cast<std::size_t>(chunk_element_[k]);
         if (first_chunk_[i] < c0) {
           deferred.push_back(chunk_element_[k]);
-        } else if (held == kNone) {
-          held = i;
-        } else {
-          gather_two(held, i);
-          held = kNone;
+          continue;
+        }
+        group[held++] = i;
+        if (held == kGatherGroup) {
+          gather_group(group);
+          held = 0;
         }
       }
-      if (held != kNone) gather(held);
+      for (int e = 0; e < held; ++e) gather(group[e]);
     }
 #pragma omp barrier
     std::size_t k = 0;
-    for (; k + 1 < deferred.size(); k += 2)
-      gather_two(static_cast<std::size_t>(deferred[k]), static_cast<std::size_t>(deferred[k + 1]));
-    if (k < deferred.size()) gather(static_cast<std::size_t>(deferred[k]));
+    for (; k + kGatherGroup <= deferred.size(); k += kGatherGroup) {
+      std::size_t group[kGatherGroup];
+      for (int e = 0; e < kGatherGroup; ++e) group[e] = static_cast<std::size_t>(deferred[k + e]);
+      gather_group(group);
+    }
+    for (; k < deferred.size(); ++k) gather(static_cast<std::size_t>(deferred[k]));
   }
 }
 

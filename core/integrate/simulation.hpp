@@ -135,11 +135,14 @@ class Simulation {
   std::vector<std::vector<Index>> deferred_;  // per thread
   void build_gather_plan();
   void gather(std::size_t i);
-  void gather_two(std::size_t i, std::size_t j);  // gather(i), gather(j), interleaved
+  // gather() of kGatherGroup elements with their sums interleaved (bench_lattice, 2 threads:
+  // 2 elements 8 % faster than 1, 4 another 3 %, 8 slower than 4).
+  static constexpr int kGatherGroup = 4;
+  void gather_group(const std::size_t* ids);
   template <bool Virial>
   void gather_loads(std::size_t i);
   template <bool Virial>
-  void gather_pair(std::size_t i, std::size_t j);
+  void gather_interleaved(const std::size_t* ids);
   double guard_speed_ = 0.0;
 };
 
