@@ -33,9 +33,9 @@ class BeamBatch {
   // Reference data in the world frame of the reference state (the state the beams were
   // created in, stress-free): there both ends see the same chord n0 and perpendicular t0
   // (DESIGN.md 3.2: dir_k = R_k0ᵀ n0, perp_k = R_k0ᵀ t0), so one copy per beam suffices and
-  // the element rotation used is R_k R_k0ᵀ. The section stiffnesses are products of the
-  // reference data and the material, formed once here in the kernel's own order of
-  // operations (so the same bits): 1/L0, EA, 2EI/L0 and GJ/2·2 before ψ/L0.
+  // the element rotation used is R_k R_k0ᵀ. The section stiffnesses 1/L0, EA, 2EI/L0 and GJ
+  // are formed once, at construction, with the operations the kernel used to repeat every
+  // step (pure products in the same order: the same bits). 104 bytes per beam.
   struct alignas(64) Block {
     double length0[kLanes];
     double radius[kLanes];
