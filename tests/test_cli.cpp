@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <string>
 
@@ -234,4 +235,57 @@ TEST_CASE("cli: a saved sample gives the identical run as generation", "[cli][sa
   REQUIRE(cols[5] == "base_force_y_N");
   CHECK(rows[0][3] < 1e-15 * rows[1][3]);
   CHECK(std::abs(rows[0][5]) < 1e-9 * std::abs(rows.back()[5]));
+}
+
+// scripts/packing_profile on a cube packing: the first layer against a flat face is looser
+// than the interior (the reason small samples miss the overlap goal, README Model), and the
+// layer's share of the volume is the geometric 1 − (1 − 2d/L)³.
+TEST_CASE("cli: packing_profile finds the looser layer along the faces of a packing",
+          "[cli][sample]") {
+  if (std::system("/usr/bin/python3 -c 'import h5py, numpy' 2>/dev/null") != 0) {
+    WARN("h5py or numpy not available in /usr/bin/python3: packing_profile check skipped");
+    return;
+  }
+  const std::string dir = scratch("packing_profile");
+  fs::create_directories(dir);
+  const std::string deck = dir + "/cube.yaml";
+  std::ofstream(deck) << "title: cube packing\n"
+                         "sample:\n"
+                         "  source: random\n"
+                         "  shape: box\n"
+                         "  size: [\"10 um\", \"10 um\", \"10 um\"]\n"
+                         "  elements: 2000\n"
+                         "  bonding: contacts\n"
+                         "  seed: 3\n"
+                         "beam:\n"
+                         "  young_modulus: \"80 GPa\"\n"
+                         "  radius_ratio: 0.7\n";
+  const auto s = run_cli("sample " + deck + " --quiet --out " + dir + "/out");
+  INFO(s.output);
+  REQUIRE(s.code == 0);
+  const std::string cmd =
+      "/usr/bin/python3 " + kSource + "/scripts/packing_profile " + dir + "/out/sample.h5 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  REQUIRE(pclose(p) == 0);
+  INFO(out);
+  const auto figure = [&](const std::string& name) {
+    const std::string key = "figure " + name + " = ";
+    const auto at = out.find(key);
+    REQUIRE(at != std::string::npos);
+    return std::stod(out.substr(at + key.size()));
+  };
+  const double face = figure("face_layer_fraction");
+  const double interior = figure("interior_fraction");
+  const double share = figure("face_layer_share");
+  CHECK(face < interior - 0.04);  // measured: 0.56–0.58 against 0.65–0.68
+  CHECK(interior > 0.62);
+  // Mean diameter from the element count at φ = 0.63 in the 10 µm cube (radius uniform
+  // ±25 %: ⟨r³⟩ = r̄³ (1 + 3·0.25²/3) = 1.0625 r̄³).
+  const double d = 2.0 * std::cbrt(0.63 * 1e-15 / (2000 * 4.0 / 3.0 * std::numbers::pi * 1.0625));
+  const double expected = 1.0 - std::pow(1.0 - 2.0 * d / 10e-6, 3);
+  CHECK(share == Approx(expected).margin(0.01));
 }
