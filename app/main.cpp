@@ -23,13 +23,30 @@ struct Args {
   granosim::RunOptions opt;
 };
 
+// --threads: a whole number, 1 or more (CLI11's PositiveNumber names its range up to the
+// largest double in its message).
+const CLI::Validator kThreadCount(
+    [](std::string& s) -> std::string {
+      std::size_t end = 0;
+      long v = 0;
+      try {
+        v = std::stol(s, &end);
+      } catch (const std::exception&) {
+        end = 0;
+      }
+      if (end == 0 || end != s.size() || v < 1)
+        return "expected a whole number of threads, 1 or more, found '" + s + "'";
+      return {};
+    },
+    "INT>=1");
+
 void add_common(CLI::App* cmd, Args& a, bool with_out) {
   cmd->add_option("deck", a.deck, "YAML deck")->required();
   cmd->add_option("--set", a.overrides, "Override a deck key: key.path=value (repeatable)");
   if (with_out) {
     cmd->add_option("--out", a.opt.out_dir, "Output directory (default out/<deck name>)");
     cmd->add_option("--threads", a.opt.threads, "OpenMP threads (default: all cores)")
-        ->check(CLI::PositiveNumber);
+        ->check(kThreadCount);
     cmd->add_flag("--quiet", a.opt.quiet, "No progress line");
   }
 }

@@ -289,3 +289,17 @@ TEST_CASE("cli: packing_profile finds the looser layer along the faces of a pack
   const double expected = 1.0 - std::pow(1.0 - 2.0 * d / 10e-6, 3);
   CHECK(share == Approx(expected).margin(0.01));
 }
+
+TEST_CASE("cli: a bad --threads value is refused with a clear message", "[cli]") {
+  for (const char* bad : {"0", "-1", "1.5", "two"}) {
+    const std::string out = scratch("bad_threads");
+    const auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --out " + out +
+                           " --threads " + bad);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("--threads: expected a whole number of threads, 1 or "
+                                         "more, found '" +
+                                         std::string(bad) + "'"));
+    CHECK_FALSE(fs::exists(out));
+  }
+}
