@@ -1,9 +1,9 @@
 // Running the granosim binary from a test: exit code and combined stdout + stderr.
 #pragma once
 
-#include <catch2/catch.hpp>
 #include <sys/wait.h>
 
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <string>
 
@@ -14,8 +14,9 @@ struct Cli {
   std::string output;  // stdout and stderr
 };
 
-inline Cli run_cli(const std::string& args) {
-  const std::string cmd = std::string(GRANOSIM_BINARY) + " " + args + " 2>&1";
+// A shell command line, its stdout and stderr captured together.
+inline Cli run_shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   REQUIRE(p != nullptr);
   std::string out;
@@ -23,6 +24,10 @@ inline Cli run_cli(const std::string& args) {
   while (std::fgets(buf, sizeof buf, p)) out += buf;
   const int status = pclose(p);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+inline Cli run_cli(const std::string& args) {
+  return run_shell(std::string(GRANOSIM_BINARY) + " " + args);
 }
 
 }  // namespace granosim::test

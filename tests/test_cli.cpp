@@ -263,15 +263,11 @@ TEST_CASE("cli: packing_profile finds the looser layer along the faces of a pack
   const auto s = run_cli("sample " + deck + " --quiet --out " + dir + "/out");
   INFO(s.output);
   REQUIRE(s.code == 0);
-  const std::string cmd =
-      "/usr/bin/python3 " + kSource + "/scripts/packing_profile " + dir + "/out/sample.h5 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  REQUIRE(pclose(p) == 0);
+  const auto run = granosim::test::run_shell("/usr/bin/python3 " + kSource +
+                                             "/scripts/packing_profile " + dir + "/out/sample.h5");
+  const std::string& out = run.output;
   INFO(out);
+  REQUIRE(run.code == 0);
   const auto figure = [&](const std::string& name) {
     const std::string key = "figure " + name + " = ";
     const auto at = out.find(key);
