@@ -144,7 +144,6 @@ void Simulation::gather_loads(std::size_t i) {
   Vec3 f = Vec3::Zero();
   Vec3 t = Vec3::Zero();
   double s = 0.0;
-  const Vec3 xi = el.position[i];
   for (std::size_t k = incidence.offset[i]; k < incidence.offset[i + 1]; ++k) {
     const auto b = static_cast<std::size_t>(incidence.beam[k]);
     const int side = incidence.side[k];
@@ -156,11 +155,9 @@ void Simulation::gather_loads(std::size_t i) {
     f += static_cast<double>(1 - 2 * side) * f1;
     const double* tq = ld + 3 + 3 * side;
     t += Vec3(tq[0], tq[1], tq[2]);
-    // r · f summed as detail::virial_trace does: d_b = x_second − x_first from this end.
+    // r · f summed as detail::virial_trace does, d_b · force1 formed by the force loop.
     if (!Virial || !beams.intact[b]) continue;
-    const Vec3 d = side == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - xi)
-                             : Vec3(xi - el.position[static_cast<std::size_t>(beams.first[b])]);
-    s += d.dot(f1);
+    s += beam_virial_[b];
   }
   el.force[i] = f;
   el.torque[i] = t;
@@ -190,7 +187,7 @@ void Simulation::gather_interleaved(const std::size_t* ids) {
   const Index* beam = incidence.beam.data();
   const std::uint8_t* side = incidence.side.data();
   constexpr __mmask8 k3 = 0x7;
-  const auto add = [&](std::size_t k, const Vec3& x, __m256d& f, __m256d& t, double& v) {
+  const auto add = [&](std::size_t k, __m256d& f, __m256d& t, double& v) {
     const auto b = static_cast<std::size_t>(beam[k]);
     const double* r = L + 9 * b;
     const int s = side[k];
@@ -198,30 +195,24 @@ void Simulation::gather_interleaved(const std::size_t* ids) {
                         _mm256_maskz_loadu_pd(k3, r), f);
     t = _mm256_add_pd(t, _mm256_maskz_loadu_pd(k3, r + 3 + 3 * s));
     if (!Virial || !beams.intact[b]) return;
-    // As in gather_loads<true>: d_b = x_second − x_first seen from this end.
-    const Vec3 f1(r[0], r[1], r[2]);
-    const Vec3 d = s == 0 ? Vec3(el.position[static_cast<std::size_t>(beams.second[b])] - x)
-                          : Vec3(x - el.position[static_cast<std::size_t>(beams.first[b])]);
-    v += d.dot(f1);
+    v += beam_virial_[b];  // d_b · force1, formed by the force loop
   };
   __m256d f[K], t[K];
   double v[K];
-  Vec3 x[K];
   std::size_t k[K], end[K];
   std::size_t common = ~std::size_t{0};
   for (int e = 0; e < K; ++e) {
     f[e] = _mm256_setzero_pd();
     t[e] = _mm256_setzero_pd();
     v[e] = 0.0;
-    x[e] = el.position[ids[e]];
     k[e] = incidence.offset[ids[e]];
     end[e] = incidence.offset[ids[e] + 1];
     common = std::min(common, end[e] - k[e]);
   }
   for (std::size_t n = 0; n < common; ++n)
-    for (int e = 0; e < K; ++e) add(k[e] + n, x[e], f[e], t[e], v[e]);
+    for (int e = 0; e < K; ++e) add(k[e] + n, f[e], t[e], v[e]);
   for (int e = 0; e < K; ++e) {
-    for (std::size_t m = k[e] + common; m < end[e]; ++m) add(m, x[e], f[e], t[e], v[e]);
+    for (std::size_t m = k[e] + common; m < end[e]; ++m) add(m, f[e], t[e], v[e]);
     _mm256_mask_storeu_pd(el.force[ids[e]].data(), k3, f[e]);
     _mm256_mask_storeu_pd(el.torque[ids[e]].data(), k3, t[e]);
     if (Virial) virial[ids[e]] = v[e];
@@ -241,7 +232,10 @@ void Simulation::beam_forces() {
 #pragma omp single
     {
       if (deferred_.size() < nt) deferred_.resize(nt);
-      if (compute_virial) virial.resize(el.size());
+      if (compute_virial) {
+        virial.resize(el.size());
+        beam_virial_.resize(beams.size());
+      }
     }
     batch_.poses(el, pose_);  // ends with a barrier: every pose is ready
     // This thread's chunks, in order; an element is gathered as soon as its last beam is
@@ -251,7 +245,7 @@ void Simulation::beam_forces() {
     deferred.clear();
     for (std::size_t c = c0; c < c1; ++c) {
       batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
-                             beams, beam_material);
+                             beams, beam_material, compute_virial ? beam_virial_.data() : nullptr);
       std::size_t group[kGatherGroup];  // elements ready for gather_group()
       int held = 0;
       for (std::size_t k = chunk_offset_[c]; k < chunk_offset_[c + 1]; ++k) {

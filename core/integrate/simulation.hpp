@@ -133,6 +133,7 @@ class Simulation {
   std::vector<Index> chunk_element_;
   std::vector<std::uint32_t> first_chunk_;    // per element: chunk of its first beam
   std::vector<std::vector<Index>> deferred_;  // per thread
+  std::vector<double> beam_virial_;           // per beam d_b · force1 when compute_virial is set
   void build_gather_plan();
   void gather(std::size_t i);
   // gather() of kGatherGroup elements with their sums interleaved (bench_lattice, 2 threads:

@@ -141,11 +141,38 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   }
 }
 
+// d_b · force1 of a beam (the virial term of its two ends, d_b = x_second − x_first), with
+// the operations of Eigen's d.dot(f) as GCC compiles it elsewhere (detail::virial_trace, and
+// the gather before the force loop formed this term): d_x f_x + d_y f_y with both products
+// rounded, then the z term fused when the machine has FMA, fma(d_z, f_z, ·). Contraction is
+// off here so that the compiler fuses nothing else; the vector and the scalar path give the
+// same bits. tests/test_integrator.cpp checks the element sums against virial_trace.
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=off")
+[[gnu::always_inline]] inline double dot_as_eigen(double dx, double dy, double dz, double fx,
+                                                  double fy, double fz) {
+#if defined(__FMA__)
+  return std::fma(dz, fz, dx * fx + dy * fy);
+#else
+  return dz * fz + (dx * fx + dy * fy);
+#endif
+}
+[[gnu::noinline]] void virial_terms(const double (*__restrict d)[W],
+                                    const double (*__restrict f)[W], double* __restrict out) {
+  for (int l = 0; l < W; ++l)
+    out[l] = dot_as_eigen(d[0][l], d[1][l], d[2][l], f[0][l], f[1][l], f[2][l]);
+}
+[[gnu::noinline]] double virial_term(const Vec3& d, const Vec3& f) {
+  return dot_as_eigen(d[0], d[1], d[2], f[0], f[1], f[2]);
+}
+#pragma GCC pop_options
+
 // One block of W beams: lanes computed with the small-angle series; exact[l] = 1 where the
 // lane must be recomputed by beam_loads() (angle beyond the series range).
+template <bool WithVirial>
 [[gnu::noinline]] void evaluate_block(const double* __restrict pose, const BeamBatch::Block& bk,
                                       const std::uint8_t* __restrict live, double* __restrict out,
-                                      std::int64_t* __restrict exact) {
+                                      double* __restrict vout, std::int64_t* __restrict exact) {
   // The flags as 64-bit lanes, the width of the doubles: narrower lanes would make the
   // compiler pick a vector length above W for the whole loop and give up.
   std::int64_t on_[W];
@@ -157,10 +184,16 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   transpose_poses(pose, bk.first, A);
   transpose_poses(pose, bk.second, B);
   alignas(64) double o[9][W];  // the lanes' BeamEndLoads, component by component
+  alignas(64) double D[3][W];  // the lanes' chords d_b
 #pragma omp simd simdlen(8)
   for (int l = 0; l < W; ++l) {
     // 1. Chord.
     const double dx = B[0][l] - A[0][l], dy = B[1][l] - A[1][l], dz = B[2][l] - A[2][l];
+    if constexpr (WithVirial) {
+      D[0][l] = dx;
+      D[1][l] = dy;
+      D[2][l] = dz;
+    }
     const double L = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double iL = 1.0 / L;
     const double nx = dx * iL, ny = dy * iL, nz = dz * iL;
@@ -230,6 +263,7 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
     exact[l] = static_cast<std::int64_t>(on & !(ok1 & ok2 & okp));
   }
   store_loads(o, out);
+  if constexpr (WithVirial) virial_terms(D, o, vout);
 }
 
 BeamRef ref_of(const BeamBatch::Block& bk, int l) {
@@ -317,7 +351,7 @@ void BeamBatch::poses(const Elements& el, std::vector<ElementPose>& pose) const 
 
 void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
                                 const std::vector<ElementPose>& pose, Beams& beams,
-                                const BeamMaterial& mat) const {
+                                const BeamMaterial& mat, double* virial) const {
   if (k0 >= k1) return;
   GRANOSIM_CHECK(
       mat.young_modulus == material_.young_modulus && mat.shear_modulus == material_.shear_modulus,
@@ -327,12 +361,14 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
   const auto scalar = [&](const Block& bk, int l, std::size_t b) {
     if (!beams.intact[b]) {
       beams.load[b] = BeamEndLoads::zero();
+      if (virial) virial[b] = 0.0;
       return;
     }
-    const BeamLoads L =
-        beam_loads(end_of(pose[static_cast<std::size_t>(bk.first[l])]),
-                   end_of(pose[static_cast<std::size_t>(bk.second[l])]), ref_of(bk, l), mat);
+    const BeamEnd e1 = end_of(pose[static_cast<std::size_t>(bk.first[l])]);
+    const BeamEnd e2 = end_of(pose[static_cast<std::size_t>(bk.second[l])]);
+    const BeamLoads L = beam_loads(e1, e2, ref_of(bk, l), mat);
     beams.load[b] = BeamEndLoads{L.force1, L.torque1, L.torque2};
+    if (virial) virial[b] = virial_term(Vec3(e2.position - e1.position), L.force1);
   };
   for (std::size_t k = k0; k < k1; ++k) {
     const Block& bk = blocks_[k];
@@ -343,7 +379,11 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
     }
     if (k + 1 < k1) prefetch_poses(P, blocks_[k + 1]);
     std::int64_t exact[W];
-    evaluate_block(P, bk, beams.intact.data() + b0, out + 9 * b0, exact);
+    if (virial) {
+      evaluate_block<true>(P, bk, beams.intact.data() + b0, out + 9 * b0, virial + b0, exact);
+    } else {
+      evaluate_block<false>(P, bk, beams.intact.data() + b0, out + 9 * b0, nullptr, exact);
+    }
     for (int l = 0; l < W; ++l)
       if (exact[l]) scalar(bk, l, b0 + static_cast<std::size_t>(l));
   }

@@ -61,9 +61,10 @@ class BeamBatch {
   void poses(const Elements& el, std::vector<ElementPose>& pose) const;
 
   // Loads of the beams of blocks [k0, k1) from the element poses, on the calling thread:
-  // beams.load (force1, torque1, torque2), zero for broken beams.
+  // beams.load (force1, torque1, torque2), zero for broken beams; with `virial`, also
+  // virial[b] = d_b · force1 (d_b = x_second − x_first), 0 for broken beams.
   void evaluate_blocks(std::size_t k0, std::size_t k1, const std::vector<ElementPose>& pose,
-                       Beams& beams, const BeamMaterial& mat) const;
+                       Beams& beams, const BeamMaterial& mat, double* virial = nullptr) const;
   std::size_t block_count() const { return blocks_.size(); }
 
  private:
