@@ -142,8 +142,8 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
 }
 
 // d_b · force1 of a beam (the virial term of its two ends, d_b = x_second − x_first), with
-// the operations of Eigen's d.dot(f) as GCC compiles it elsewhere (detail::virial_trace, and
-// the gather before the force loop formed this term): d_x f_x + d_y f_y with both products
+// the operations of Eigen's d.dot(f) as GCC compiles it elsewhere (detail::virial_trace; the
+// gather formed this term that way before it moved here): d_x f_x + d_y f_y with both products
 // rounded, then the z term fused when the machine has FMA, fma(d_z, f_z, ·). Contraction is
 // off here so that the compiler fuses nothing else; the vector and the scalar path give the
 // same bits. tests/test_integrator.cpp checks the element sums against virial_trace.
