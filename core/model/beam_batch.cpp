@@ -162,9 +162,6 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   for (int l = 0; l < W; ++l)
     out[l] = dot_as_eigen(d[0][l], d[1][l], d[2][l], f[0][l], f[1][l], f[2][l]);
 }
-[[gnu::noinline]] double virial_term(const Vec3& d, const Vec3& f) {
-  return dot_as_eigen(d[0], d[1], d[2], f[0], f[1], f[2]);
-}
 #pragma GCC pop_options
 
 // One block of W beams: lanes computed with the small-angle series; exact[l] = 1 where the
@@ -285,6 +282,13 @@ BeamEnd end_of(const ElementPose& p) {
 }
 
 }  // namespace
+
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=off")
+double virial_term(const Vec3& d, const Vec3& f) {
+  return dot_as_eigen(d[0], d[1], d[2], f[0], f[1], f[2]);
+}
+#pragma GCC pop_options
 
 BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation,
                      const BeamMaterial& mat)

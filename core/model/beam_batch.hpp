@@ -74,6 +74,11 @@ class BeamBatch {
   BeamMaterial material_;       // the one the blocks' stiffnesses were formed with
 };
 
+// d · f as the force loop forms the virial term of a beam (d = x_second − x_first, f =
+// force1): (d_x f_x + d_y f_y) + d_z f_z, the z term fused on FMA machines. One definition for
+// the force loop and detail::virial_trace, so that both agree in every build.
+double virial_term(const Vec3& d, const Vec3& f);
+
 // Pose of element i from its position and orientation.
 inline ElementPose pose_of(const Vec3& x, const Quat& q) {
   ElementPose p;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/integrate/simulation.hpp"
+#include "core/model/beam_batch.hpp"
 #include "core/state/config.hpp"
 #include "core/state/types.hpp"
 
@@ -43,8 +44,8 @@ struct CriticalElementEvent {
 // A beam broken by a criterion.
 struct BrokenBeamEvent {
   std::int64_t step;
-  double time;  // s
-  Index beam;   // beam index (beams are never reordered)
+  double time;                            // s
+  Index beam;                             // beam index (beams are never reordered)
   std::int64_t element1_id, element2_id;  // stable ids of beam.first / beam.second
   Vec3 midpoint;                          // m, midpoint of the two centres
   CriterionKind criterion;
@@ -123,7 +124,7 @@ inline double virial_trace(const Simulation& sim, std::size_t i) {
     // d_b from the other end only (same operands, same rounding as x_second − x_first).
     const Vec3 d = inc.side[k] == 0 ? Vec3(x[static_cast<std::size_t>(bm.second[b])] - xi)
                                     : Vec3(xi - x[static_cast<std::size_t>(bm.first[b])]);
-    s += d.dot(bm.load[b].force1);
+    s += virial_term(d, bm.load[b].force1);
   }
   return s;
 }
