@@ -222,6 +222,17 @@ void Simulation::gather_interleaved(const std::size_t* ids) {
 #endif
 }
 
+// gather() of the listed elements, in order, kGatherGroup at a time.
+void Simulation::gather_list(const std::vector<Index>& list) {
+  std::size_t k = 0;
+  for (; k + kGatherGroup <= list.size(); k += kGatherGroup) {
+    std::size_t group[kGatherGroup];
+    for (int e = 0; e < kGatherGroup; ++e) group[e] = static_cast<std::size_t>(list[k + e]);
+    gather_group(group);
+  }
+  for (; k < list.size(); ++k) gather(static_cast<std::size_t>(list[k]));
+}
+
 void Simulation::beam_forces() {
   const std::size_t n_chunks = chunk_offset_.size() - 1;
   const std::size_t n_blocks = batch_.block_count();
@@ -232,6 +243,7 @@ void Simulation::beam_forces() {
 #pragma omp single
     {
       if (deferred_.size() < nt) deferred_.resize(nt);
+      if (ready_.size() < nt) ready_.resize(nt);
       if (compute_virial) {
         virial.resize(el.size());
         beam_virial_.resize(beams.size());
@@ -242,34 +254,20 @@ void Simulation::beam_forces() {
     // evaluated, unless one of its beams lies in another thread's chunks.
     const std::size_t c0 = n_chunks * tid / nt, c1 = n_chunks * (tid + 1) / nt;
     std::vector<Index>& deferred = deferred_[tid];
+    std::vector<Index>& ready = ready_[tid];
     deferred.clear();
     for (std::size_t c = c0; c < c1; ++c) {
       batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
                              beams, beam_material, compute_virial ? beam_virial_.data() : nullptr);
-      std::size_t group[kGatherGroup];  // elements ready for gather_group()
-      int held = 0;
+      ready.clear();
       for (std::size_t k = chunk_offset_[c]; k < chunk_offset_[c + 1]; ++k) {
-        const auto i = static_cast<std::size_t>(chunk_element_[k]);
-        if (first_chunk_[i] < c0) {
-          deferred.push_back(chunk_element_[k]);
-          continue;
-        }
-        group[held++] = i;
-        if (held == kGatherGroup) {
-          gather_group(group);
-          held = 0;
-        }
+        const Index i = chunk_element_[k];
+        (first_chunk_[static_cast<std::size_t>(i)] < c0 ? deferred : ready).push_back(i);
       }
-      for (int e = 0; e < held; ++e) gather(group[e]);
+      gather_list(ready);
     }
 #pragma omp barrier
-    std::size_t k = 0;
-    for (; k + kGatherGroup <= deferred.size(); k += kGatherGroup) {
-      std::size_t group[kGatherGroup];
-      for (int e = 0; e < kGatherGroup; ++e) group[e] = static_cast<std::size_t>(deferred[k + e]);
-      gather_group(group);
-    }
-    for (; k < deferred.size(); ++k) gather(static_cast<std::size_t>(deferred[k]));
+    gather_list(deferred);
   }
 }
 

@@ -133,6 +133,7 @@ class Simulation {
   std::vector<Index> chunk_element_;
   std::vector<std::uint32_t> first_chunk_;    // per element: chunk of its first beam
   std::vector<std::vector<Index>> deferred_;  // per thread
+  std::vector<std::vector<Index>> ready_;     // per thread: gathered after the chunk
   std::vector<double> beam_virial_;           // per beam d_b · force1 when compute_virial is set
   void build_gather_plan();
   void gather(std::size_t i);
@@ -140,6 +141,7 @@ class Simulation {
   // 2 elements 8 % faster than 1, 4 another 3 %, 8 slower than 4).
   static constexpr int kGatherGroup = 4;
   void gather_group(const std::size_t* ids);
+  void gather_list(const std::vector<Index>& list);
   template <bool Virial>
   void gather_loads(std::size_t i);
   template <bool Virial>
