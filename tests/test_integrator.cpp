@@ -230,12 +230,14 @@ TEST_CASE("integrator: results are identical for 1 and 2 threads", "[integrator]
 }
 
 // The gather (Simulation::beam_forces) sums each element's beam records in incidence order,
-// two elements interleaved: the result must be, bit for bit, the plain sum in that order.
+// four elements interleaved: the result must be, bit for bit, the plain sum in that order.
+// Threads take the chunks (4 here) as they become free, and an element whose chunks were
+// evaluated by several threads waits for all of them: 3 threads on fewer cores exercise that.
 TEST_CASE("integrator: element loads are the beam records summed in incidence order",
           "[integrator][determinism]") {
   RunConfig c = basic_config();
   for (const bool with_virial : {false, true}) {
-    for (int threads : {1, 2}) {
+    for (int threads : {1, 2, 3}) {
       omp_set_num_threads(threads);
       Simulation sim = make_sim(test::cubic_sample(9, 2e-6), c);
       sim.compute_virial = with_virial;

@@ -126,6 +126,8 @@ void Simulation::build_gather_plan() {
   chunk_element_.resize(n);
   std::vector<std::size_t> fill(chunk_offset_.begin(), chunk_offset_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) chunk_element_[fill[last[i]]++] = static_cast<Index>(i);
+  clock_ = std::make_unique<ChunkClock>();
+  clock_->done = std::vector<std::atomic<std::uint8_t>>(n_chunks);
 }
 
 // Sum of the loads of element i's beams, in the fixed (increasing beam index) order of its
@@ -233,9 +235,26 @@ void Simulation::gather_list(const std::vector<Index>& list) {
   for (; k < list.size(); ++k) gather(static_cast<std::size_t>(list[k]));
 }
 
+// Chunk c is evaluated: publish it, and move the mark past every chunk finished so far.
+void Simulation::ChunkClock::finish(std::size_t c) {
+  done[c].store(1, std::memory_order_release);
+  std::size_t m = mark.load(std::memory_order_acquire);
+  while (m < done.size() && done[m].load(std::memory_order_acquire) != 0) {
+    if (mark.compare_exchange_weak(m, m + 1, std::memory_order_acq_rel)) ++m;
+  }
+}
+
+// Every chunk from `first` up to `last` (finished by the caller) is evaluated.
+bool Simulation::ChunkClock::ready(std::size_t first, std::size_t last) const {
+  for (std::size_t k = std::max(first, mark.load(std::memory_order_acquire)); k < last; ++k)
+    if (done[k].load(std::memory_order_acquire) == 0) return false;
+  return true;
+}
+
 void Simulation::beam_forces() {
   const std::size_t n_chunks = chunk_offset_.size() - 1;
   const std::size_t n_blocks = batch_.block_count();
+  ChunkClock& clock = *clock_;
 #pragma omp parallel
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
@@ -244,30 +263,64 @@ void Simulation::beam_forces() {
     {
       if (deferred_.size() < nt) deferred_.resize(nt);
       if (ready_.size() < nt) ready_.resize(nt);
+      clock.next.store(0, std::memory_order_relaxed);
+      clock.mark.store(0, std::memory_order_relaxed);
+      for (auto& d : clock.done) d.store(0, std::memory_order_relaxed);
       if (compute_virial) {
         virial.resize(el.size());
         beam_virial_.resize(beams.size());
       }
     }
     batch_.poses(el, pose_);  // ends with a barrier: every pose is ready
-    // This thread's chunks, in order; an element is gathered as soon as its last beam is
-    // evaluated, unless one of its beams lies in another thread's chunks.
-    const std::size_t c0 = n_chunks * tid / nt, c1 = n_chunks * (tid + 1) / nt;
-    std::vector<Index>& deferred = deferred_[tid];
+    // Chunks are taken in increasing order by whichever thread is free, so that a core slowed
+    // by other work on the machine takes fewer of them. An element is gathered by the thread
+    // that evaluated its last chunk as soon as all its chunks are evaluated (at once, or
+    // after one of this thread's later chunks); the rest after the barrier.
+    std::vector<Index>& pending = deferred_[tid];
     std::vector<Index>& ready = ready_[tid];
-    deferred.clear();
-    for (std::size_t c = c0; c < c1; ++c) {
+    pending.clear();
+    const auto last_of = [&](Index i) {
+      const std::size_t a = incidence.offset[static_cast<std::size_t>(i) + 1];
+      return a == incidence.offset[static_cast<std::size_t>(i)]
+                 ? std::size_t{0}
+                 : static_cast<std::size_t>(incidence.beam[a - 1]) /
+                       (kChunkBlocks * BeamBatch::kLanes);
+    };
+    for (;;) {
+      const std::size_t c = clock.next.fetch_add(1, std::memory_order_relaxed);
+      if (c >= n_chunks) break;
       batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
                              beams, beam_material, compute_virial ? beam_virial_.data() : nullptr);
+      clock.finish(c);
       ready.clear();
+      std::size_t kept = 0;
+      for (const Index i : pending) {
+        if (clock.ready(first_chunk_[static_cast<std::size_t>(i)], last_of(i)))
+          ready.push_back(i);
+        else
+          pending[kept++] = i;
+      }
+      pending.resize(kept);
       for (std::size_t k = chunk_offset_[c]; k < chunk_offset_[c + 1]; ++k) {
         const Index i = chunk_element_[k];
-        (first_chunk_[static_cast<std::size_t>(i)] < c0 ? deferred : ready).push_back(i);
+        (clock.ready(first_chunk_[static_cast<std::size_t>(i)], c) ? ready : pending).push_back(i);
       }
       gather_list(ready);
     }
 #pragma omp barrier
-    gather_list(deferred);
+    // What is left of every thread's pending list, shared out evenly (every beam load is
+    // final now, and who gathers an element does not change a bit of its sum).
+    std::size_t total = 0;
+    for (std::size_t t = 0; t < nt; ++t) total += deferred_[t].size();
+    const std::size_t from = total * tid / nt, to = total * (tid + 1) / nt;
+    ready.clear();
+    std::size_t base = 0;
+    for (std::size_t t = 0; t < nt && base < to; base += deferred_[t].size(), ++t) {
+      const std::vector<Index>& d = deferred_[t];
+      for (std::size_t k = std::max(from, base); k < std::min(to, base + d.size()); ++k)
+        ready.push_back(d[k - base]);
+    }
+    gather_list(ready);
   }
 }
 
@@ -354,7 +407,7 @@ void Simulation::kick(double h) {
   const auto n = static_cast<std::int64_t>(el.size());
   const bool local = config.integrator.damping == DampingKind::local;
   const double alpha = config.integrator.alpha;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 2048)
   for (std::int64_t i = 0; i < n; ++i) kick_one(static_cast<std::size_t>(i), h, local, alpha);
 }
 
@@ -366,7 +419,7 @@ void Simulation::kick_drift(double h) {
   const bool local = in.damping == DampingKind::local;
   const double alpha = in.alpha;
   const double extra = (in.damping == DampingKind::beta) ? (in.beta - 1.0) * 0.5 * dt * dt : 0.0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 2048)
   for (std::int64_t i = 0; i < n; ++i) {
     const auto u = static_cast<std::size_t>(i);
     kick_one(u, h, local, alpha);

@@ -12,6 +12,8 @@
 //   9. observe        output callback every curve_every steps; stability guard
 #pragma once
 
+#include <atomic>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -124,17 +126,29 @@ class Simulation {
   std::vector<ElementPose> pose_;  // per element, refreshed before the beam loop
   BeamBatch batch_;                // beam reference data packed for the vector force loop
   // Force loop schedule (DESIGN.md 3.3, "forces"): the beams are evaluated in chunks of
-  // kChunkBlocks blocks, and each element is gathered right after the chunk that holds its
-  // last beam, while those beam loads are still in cache. Elements whose beams span two
-  // threads' chunk ranges are gathered after a barrier. Sums are always taken in incidence
-  // order, so the result does not depend on the thread count.
+  // kChunkBlocks blocks, handed out in increasing order to whichever thread is free, and each
+  // element is gathered right after the chunk that holds its last beam, while those beam
+  // loads are still in cache, once all its chunks are evaluated (those that wait for a chunk
+  // of another thread are gathered after a later chunk or after the barrier). Sums are always
+  // taken in incidence order, so the result does not depend on the thread count or on which
+  // thread evaluates what.
   static constexpr std::size_t kChunkBlocks = 64;
   std::vector<std::size_t> chunk_offset_;  // CSR over chunks of the elements ready there
   std::vector<Index> chunk_element_;
   std::vector<std::uint32_t> first_chunk_;    // per element: chunk of its first beam
-  std::vector<std::vector<Index>> deferred_;  // per thread
+  std::vector<std::vector<Index>> deferred_;  // per thread: elements waiting for other threads' chunks
   std::vector<std::vector<Index>> ready_;     // per thread: gathered after the chunk
   std::vector<double> beam_virial_;           // per beam d_b · force1 when compute_virial is set
+  // Which chunks are evaluated in the current force loop: chunks are handed out in increasing
+  // order (next), done[c] is set once chunk c is evaluated, and every chunk below mark is.
+  struct ChunkClock {
+    std::atomic<std::size_t> next{0};
+    std::atomic<std::size_t> mark{0};
+    std::vector<std::atomic<std::uint8_t>> done;
+    void finish(std::size_t c);
+    bool ready(std::size_t first, std::size_t last) const;
+  };
+  std::unique_ptr<ChunkClock> clock_;
   void build_gather_plan();
   void gather(std::size_t i);
   // gather() of kGatherGroup elements with their sums interleaved (bench_lattice, 2 threads:

@@ -339,13 +339,13 @@ BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation,
 void BeamBatch::poses(const Elements& el, std::vector<ElementPose>& pose) const {
   const auto n = static_cast<std::int64_t>(el.size());
   if (inverse0_.empty()) {
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 2048)
     for (std::int64_t i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       pose[u] = pose_of(el.position[u], el.orientation[u]);
     }
   } else {
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 2048)
     for (std::int64_t i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       pose[u] = pose_of(el.position[u], el.orientation[u] * inverse0_[u]);
