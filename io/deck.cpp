@@ -134,10 +134,40 @@ Src mark_src(const std::string& file, const YAML::Mark& m, const Src& fallback) 
   return Src{file, m.line + 1, m.column + 1};
 }
 
+// Bounds on a YAML document's tree once its aliases are expanded: an alias inside the node it
+// names (`a: &x [*x]`) is an endless tree, and aliases of aliases (`b: [*a, *a]`, `c: [*b, *b]`,
+// ...) double it at every level. A deck is a few hundred values nested a few levels deep.
+constexpr int kMaxDepth = 64;
+constexpr std::size_t kMaxValues = 1000000;
+struct Budget {
+  std::size_t values = 0;
+  bool exceeded = false;
+};
+
+Tree convert_node(const YAML::Node& n, const std::string& file, const Src& parent,
+                  const std::string& path, Errors& e, Budget& budget, int depth);
+
 Tree convert(const YAML::Node& n, const std::string& file, const Src& parent,
              const std::string& path, Errors& e) {
+  Budget budget;
+  return convert_node(n, file, parent, path, e, budget, 0);
+}
+
+Tree convert_node(const YAML::Node& n, const std::string& file, const Src& parent,
+                  const std::string& path, Errors& e, Budget& budget, int depth) {
   Tree t;
   t.src = mark_src(file, n.Mark(), parent);
+  if (budget.exceeded) return t;
+  if (depth > kMaxDepth || ++budget.values > kMaxValues) {
+    budget.exceeded = true;
+    e.add(t.src, path.size() > 60 ? path.substr(0, 57) + "..." : path,
+          depth > kMaxDepth
+              ? "expected values nested at most " + std::to_string(kMaxDepth) +
+                    " levels deep, found deeper nesting (an alias used inside the node it names?)"
+              : "expected at most " + std::to_string(kMaxValues) +
+                    " values in a deck, found more (aliases that repeat aliases?)");
+    return t;
+  }
   switch (n.Type()) {
     case YAML::NodeType::Undefined:
     case YAML::NodeType::Null: t.type = Tree::Type::null; break;
@@ -149,7 +179,8 @@ Tree convert(const YAML::Node& n, const std::string& file, const Src& parent,
       t.type = Tree::Type::seq;
       std::size_t i = 0;
       for (const auto& item : n) {
-        t.items.push_back(convert(item, file, t.src, path + "[" + std::to_string(i) + "]", e));
+        t.items.push_back(convert_node(item, file, t.src, path + "[" + std::to_string(i) + "]", e,
+                                       budget, depth + 1));
         ++i;
       }
       break;
@@ -170,7 +201,7 @@ Tree convert(const YAML::Node& n, const std::string& file, const Src& parent,
         }
         t.keys.push_back(key);
         t.key_srcs.push_back(ks);
-        t.values.push_back(convert(it->second, file, ks, kp, e));
+        t.values.push_back(convert_node(it->second, file, ks, kp, e, budget, depth + 1));
         // yaml-cpp marks an empty value at the next token: point at its key instead.
         if (t.values.back().type == Tree::Type::null) t.values.back().src = ks;
       }
