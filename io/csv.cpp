@@ -65,8 +65,12 @@ void CsvWriter::row(const std::vector<double>& values) {
                      std::to_string(columns_.size()) + " columns");
   std::string line;
   for (std::size_t i = 0; i < values.size(); ++i) {
-    GRANOSIM_CHECK(std::isfinite(values[i]),
-                   "CSV " + path_ + ": non-finite value in column " + columns_[i]);
+    // A non-finite value means the state blew up between two guard checks (or a quantity
+    // divided by zero): stop as the guard does (exit 3), without writing the row.
+    if (!std::isfinite(values[i]))
+      throw NumericalError("non-finite value (" + format_double(values[i]) + ") in column " +
+                           columns_[i] + " of " + path_ + ", row " + std::to_string(rows_ + 1) +
+                           ": the run became numerically unstable");
     if (i) line += ',';
     line += format_double(values[i]);
   }

@@ -261,7 +261,14 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     summary.set("run.steps", sim.step);
     write_failure(sim, dir, summary);
     summary.write((fs::path(dir) / "summary.yaml").string());
-    std::cerr << "granosim: " << e.what() << "\n(last state written to " << dir << "/fields.h5)\n";
+    std::cerr << "granosim: " << e.what() << "\n";
+    if (!fields)
+      std::cerr << "(no field snapshots: output.fields is off)\n";
+    else if (sim.state_is_finite())
+      std::cerr << "(last state written to " << dir << "/fields.h5)\n";
+    else
+      std::cerr << "(the state at step " << sim.step << " is not finite and is not written; the "
+                << "last snapshot in " << dir << "/fields.h5 is the last one before the blow-up)\n";
     return 3;
   }
   progress.done();

@@ -175,6 +175,35 @@ TEST_CASE("cli: a time step above the stability limit exits with code 3", "[cli]
   CHECK(curves.find("inf") == std::string::npos);
 }
 
+TEST_CASE("cli: a blow-up between two guard checks writes no curve row or snapshot from it",
+          "[cli][guard]") {
+  // Curves every 7 steps and snapshots every 10, the guard every 100 (its default): the guard
+  // also runs before each output, so the run stops with code 3 at the first output after the
+  // blow-up. With the default step of 100 the state is NaN by the time it is checked: that
+  // state is not written (the last snapshot on file is from before the blow-up).
+  for (const char* extra : {" --set output.curve_every=7 --set output.field_every=10", ""}) {
+    const std::string out = scratch("unstable_between");
+    auto r = run_cli("run " + kSource +
+                     "/decks/bar_pull.yaml --quiet --set integrator.time_step=1e-6 "
+                     "--set stop.max_steps=300" + std::string(extra) + " --out " + out);
+    INFO(r.output);
+    CHECK(r.code == 3);
+    CHECK_THAT(r.output, Catch::Contains("numerical instability"));
+    const std::string curves = slurp(out + "/curves.csv");
+    CHECK(curves.find("nan") == std::string::npos);
+    CHECK(curves.find("inf") == std::string::npos);
+    CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("numerical_failure"));
+    // Every number in every snapshot is finite.
+    const auto check = granosim::test::run_shell("/usr/bin/python3 -c \"import h5py, numpy as np; f = h5py.File('" +
+                                 out + "/fields.h5', 'r'); bad = []; f.visititems(lambda n, d: "
+                                 "bad.append(n) if isinstance(d, h5py.Dataset) and d.dtype.kind "
+                                 "== 'f' and not np.isfinite(d[()]).all() else None); "
+                                 "print('snapshots', len(f['snapshots']), 'nonfinite', len(bad))\"");
+    INFO(check.output);
+    CHECK_THAT(check.output, Catch::Contains("nonfinite 0"));
+  }
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit

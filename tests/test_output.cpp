@@ -152,8 +152,9 @@ TEST_CASE("CSV writer: header and rows round trip, flushed per row", "[output]")
     for (std::size_t i = 0; i < rows.size(); ++i) CHECK(got[i] == rows[i]);  // bit-exact
     CHECK(w.rows_written() == 3);
     CHECK_THROWS_AS(w.row({1.0, 2.0}), InternalError);
-    CHECK_THROWS_AS(w.row({1.0, std::numeric_limits<double>::quiet_NaN(), 0.0}), InternalError);
-    CHECK_THROWS_AS(w.row({1.0, std::numeric_limits<double>::infinity(), 0.0}), InternalError);
+    // A non-finite value is a blow-up the guard has not seen yet: reported as one (exit 3).
+    CHECK_THROWS_AS(w.row({1.0, std::numeric_limits<double>::quiet_NaN(), 0.0}), NumericalError);
+    CHECK_THROWS_AS(w.row({1.0, std::numeric_limits<double>::infinity(), 0.0}), NumericalError);
   }
   std::vector<std::string> cols;
   CHECK(read_csv(path, cols).size() == 3);  // the rejected rows wrote nothing

@@ -446,6 +446,20 @@ double Simulation::kinetic_energy() const {
   return e;
 }
 
+bool Simulation::state_is_finite() const {
+  const auto n = static_cast<std::int64_t>(el.size());
+  int bad = 0;
+#pragma omp parallel for schedule(static) reduction(| : bad)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    if (!el.position[u].allFinite() || !el.velocity[u].allFinite() ||
+        !el.orientation[u].coeffs().allFinite() || !el.angular_velocity[u].allFinite() ||
+        !el.force[u].allFinite() || !el.torque[u].allFinite())
+      bad = 1;
+  }
+  return bad == 0;
+}
+
 void Simulation::check_stability() const {
   const auto n = static_cast<std::int64_t>(el.size());
   double vmax = 0.0;
@@ -506,12 +520,17 @@ RunResult Simulation::run() {
         break;
       }
       advance();
-      if (step % config.integrator.guard_interval == 0) check_stability();
-      if (step % out.curve_every == 0 && on_output) {
+      const bool curve_now = step % out.curve_every == 0 && on_output;
+      const bool field_now = out.field_every > 0 && step % out.field_every == 0 && on_snapshot;
+      // The guard also runs before every output, so that no curve row or snapshot is written
+      // from a state that blew up since the last check.
+      if (step % config.integrator.guard_interval == 0 || curve_now || field_now)
+        check_stability();
+      if (curve_now) {
         on_output(*this);
         last_output = step;
       }
-      if (out.field_every > 0 && step % out.field_every == 0 && on_snapshot) {
+      if (field_now) {
         on_snapshot(*this);
         last_snapshot = step;
       }
@@ -531,7 +550,9 @@ RunResult Simulation::run() {
     }
     check_stability();
   } catch (const NumericalError&) {
-    if (on_snapshot) on_snapshot(*this);
+    // The last state, for a look at what went wrong, unless it is no longer finite (then the
+    // last snapshot on file is the last one written before the blow-up).
+    if (on_snapshot && state_is_finite()) on_snapshot(*this);
     throw;
   }
   if (on_output && last_output != step) on_output(*this);

@@ -115,6 +115,8 @@ class Simulation {
   double kinetic_energy() const;  // J, translational + rotational
   // Throws NumericalError if a NaN/Inf or a speed above the guard threshold is found.
   void check_stability() const;
+  // Every element's position, velocity, orientation, angular velocity and loads are finite.
+  bool state_is_finite() const;
   double guard_speed() const { return guard_speed_; }
 
  private:
