@@ -1021,6 +1021,13 @@ void map_sample(Reader& r, SampleSpec& s) {
     r.require("sample.radius", "sample.shape");
     r.require("sample.length", "sample.shape");
   }
+  // A list sample's shape gives its volume fraction, hence the element density (DESIGN.md 3.1).
+  if (s.source == SampleSource::list && s.shape.kind == ShapeKind::box)
+    r.require("sample.size", "sample.source");
+  if (s.source == SampleSource::list && s.shape.kind == ShapeKind::cylinder) {
+    r.require("sample.radius", "sample.source");
+    r.require("sample.length", "sample.source");
+  }
   if (s.source == SampleSource::lattice) r.require("sample.spacing", "sample.source");
   if (s.source == SampleSource::random) {
     const bool has_n = r.present("sample.elements"), has_r = r.present("sample.mean_radius");

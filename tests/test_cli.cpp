@@ -204,6 +204,33 @@ TEST_CASE("cli: a blow-up between two guard checks writes no curve row or snapsh
   }
 }
 
+// An explicit list sample (paper-free small cases): its shape gives the volume fraction and
+// so the element density. A shape too small for the elements is a deck error, not a run.
+TEST_CASE("cli: a list sample runs; a shape smaller than its elements is refused",
+          "[cli][sample]") {
+  const std::string dir = scratch("list_sample");
+  fs::create_directories(dir);
+  const std::string deck = dir + "/list.yaml";
+  std::ofstream(deck) << "sample:\n"
+                         "  source: list\n"
+                         "  size: [3 um, 3 um, 3 um]\n"
+                         "  list:\n"
+                         "    elements: [[0, 0, 0, 0.5 um], [1 um, 0, 0, 0.5 um], [0, 1 um, 0, 0.5 um]]\n"
+                         "    beams: [[0, 1], [1, 2], [0, 2]]\n"
+                         "beam: {young_modulus: 72.5 GPa, radius_ratio: 0.5}\n"
+                         "stop: {max_steps: 50}\n";
+  auto ok = run_cli("run " + deck + " --quiet --out " + dir + "/ok");
+  INFO(ok.output);
+  CHECK(ok.code == 0);
+  CHECK_THAT(slurp(dir + "/ok/summary.yaml"), Catch::Contains("elements: 3"));
+  auto tiny = run_cli("run " + deck + " --quiet --set \"sample.size=[1 nm, 1 nm, 1 nm]\" --out " +
+                      dir + "/tiny");
+  INFO(tiny.output);
+  CHECK(tiny.code == 2);
+  CHECK_THAT(tiny.output, Catch::Contains("expected a volume fraction in (0, 1]"));
+  CHECK(!fs::exists(dir + "/tiny"));
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit

@@ -322,7 +322,7 @@ TEST_CASE("resolved text reloads to the same configuration", "[deck]") {
   write_file(dir, "sample.h5", "not really HDF5; only existence is checked here\n");
   decks.push_back(write_file(dir, "list.yaml",
                              "title: 'quotes \" and \\\\ backslash'\n"
-                             "sample:\n  source: list\n  list:\n"
+                             "sample:\n  source: list\n  size: [4 um, 3 um, 2 um]\n  list:\n"
                              "    elements: [[0, 0, 0, 1 um], [2 um, 0, 0, 1.1 um], "
                              "[1e-6, 1.7e-6, 0, 0.3333333333333333e-6]]\n"
                              "    beams: [[0, 1], [1, 2]]\n"

@@ -1,6 +1,7 @@
 #include "core/scene/assemble.hpp"
 
 #include <numbers>
+#include <sstream>
 
 #include "core/state/error.hpp"
 
@@ -9,7 +10,14 @@ namespace granosim {
 State assemble(const Sample& sample, const MaterialSpec& material, const BeamSpec& beam) {
   const std::size_t n = sample.size();
   GRANOSIM_CHECK(sample.radius.size() == n, "sample arrays differ in size");
-  GRANOSIM_CHECK(sample.report.volume_fraction > 0.0, "sample report has no volume fraction");
+  const double phi = sample.report.volume_fraction;
+  if (!(phi > 0.0 && phi <= 1.0)) {
+    std::ostringstream os;
+    os << "sample: the elements fill " << phi << " of the shape's volume ("
+       << sample.shape.volume() << " m^3): expected a volume fraction in (0, 1], which sets the "
+       << "element density; check sample.size (or sample.radius and sample.length)";
+    throw UserError(os.str());
+  }
   State st;
   Elements& el = st.elements;
   el.resize(n);
