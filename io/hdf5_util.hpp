@@ -4,6 +4,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -178,20 +179,29 @@ std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type, 
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   if (!space.valid()) ctx.fail_read("cannot read dataspace of '" + name + "'");
   const int rank = H5Sget_simple_extent_ndims(space.get());
-  hsize_t dims[2] = {0, 0};
+  // All the dimensions, whatever the rank (for the message when the rank is wrong).
+  std::vector<hsize_t> all(static_cast<std::size_t>(std::max(rank, 1)), 0);
+  const bool got = rank >= 0 && H5Sget_simple_extent_dims(space.get(), all.data(), nullptr) >= 0;
+  hsize_t dims[2] = {all[0], rank >= 2 ? all[1] : 0};
   const int want_rank = cols == 0 ? 1 : 2;
-  if (rank != want_rank || H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 ||
-      (cols != 0 && dims[1] != cols) ||
+  if (rank != want_rank || !got || (cols != 0 && dims[1] != cols) ||
       (expect_rows >= 0 && dims[0] != static_cast<hsize_t>(expect_rows))) {
     std::string want = (expect_rows >= 0 ? std::to_string(expect_rows) : std::string("N"));
     if (cols != 0) want += "x" + std::to_string(cols);
-    std::string found = rank < 0 ? std::string("?") : std::string();
-    for (int i = 0; i < rank && i < 2; ++i)
-      found += (i ? "x" : "") + std::to_string(static_cast<unsigned long long>(dims[i]));
-    if (rank > 2) found += "x...";
+    std::string found = (rank < 0 || !got) ? std::string("?") : std::string();
+    for (int i = 0; got && i < rank && i < 4; ++i)
+      found += (i ? "x" : "") + std::to_string(static_cast<unsigned long long>(all[static_cast<std::size_t>(i)]));
+    if (got && rank > 4) found += "x...";
     if (rank == 0) found = "scalar";
     ctx.fail_read("dataset '" + name + "' has shape " + found + ", expected " + want);
   }
+  // A declared size beyond what a sample can be (the decks' 2e8 elements and their beams):
+  // a damaged or foreign file, refused before memory is allocated for it.
+  constexpr hsize_t kMaxRows = 2000000000;
+  if (dims[0] > kMaxRows)
+    ctx.fail_read("dataset '" + name + "' declares " +
+                  std::to_string(static_cast<unsigned long long>(dims[0])) +
+                  " rows, more than the 2e9 a granosim sample can hold");
   // Element class must be compatible (an integer dataset read as double is a format error).
   Handle ftype(H5Dget_type(ds.get()), H5Tclose);
   if (!ftype.valid() || H5Tget_class(ftype.get()) != H5Tget_class(mem_type))

@@ -1,7 +1,11 @@
 #include "io/sample_file.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
+#include <utility>
 
 #include "core/state/error.hpp"
 #include "io/hdf5_util.hpp"
@@ -34,6 +38,108 @@ std::vector<double> pack_refs(const std::vector<BeamRef>& refs, F field) {
     for (int k = 0; k < 3; ++k) out[3 * i + static_cast<std::size_t>(k)] = v[k];
   }
   return out;
+}
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+std::string vec_text(const Vec3& v) {
+  return "[" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + "]";
+}
+
+// The contents of a loaded sample, checked as a deck's values are: a damaged or hand-edited
+// file is bad input (exit 2, nothing written), not an internal error or a run on nonsense.
+// The stored report must describe these datasets (it is printed and written as the sample's).
+void check_contents(const Sample& s, const h5::Context& ctx) {
+  const std::size_t n = s.size();
+  const auto row = [](const char* ds, std::size_t i) {
+    return std::string("dataset '") + ds + "' row " + std::to_string(i) + ": ";
+  };
+  if (n == 0) ctx.fail_read("dataset 'position' has no rows: a sample needs at least one element");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!s.position[i].allFinite())
+      ctx.fail_read(row("position", i) + "expected a finite position, found " +
+                    vec_text(s.position[i]));
+    if (!(s.radius[i] > 0.0 && std::isfinite(s.radius[i])))
+      ctx.fail_read(row("radius", i) + "expected a radius > 0, found " + num(s.radius[i]));
+    const double q2 = s.orientation[i].squaredNorm();
+    if (!(std::abs(q2 - 1.0) <= 1e-9))
+      ctx.fail_read(row("orientation", i) + "expected a unit quaternion, found one of norm " +
+                    num(std::sqrt(q2)));
+  }
+  std::vector<std::pair<Index, Index>> pairs;
+  pairs.reserve(s.bonds.size());
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
+    const auto [i, j] = s.bonds[k];
+    if (i == j)
+      ctx.fail_read(row("bonds", k) + "expected two different elements, found [" +
+                    std::to_string(i) + ", " + std::to_string(j) + "]");
+    pairs.emplace_back(std::min(i, j), std::max(i, j));
+  }
+  std::vector<std::size_t> order(pairs.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return pairs[a] != pairs[b] ? pairs[a] < pairs[b] : a < b;
+  });
+  for (std::size_t k = 1; k < order.size(); ++k)
+    if (pairs[order[k]] == pairs[order[k - 1]])
+      ctx.fail_read(row("bonds", order[k]) + "elements " + std::to_string(pairs[order[k]].first) +
+                    " and " + std::to_string(pairs[order[k]].second) +
+                    " are joined again (also row " + std::to_string(order[k - 1]) + ")");
+  for (std::size_t k = 0; k < s.beam_refs.size(); ++k) {
+    const BeamRef& r = s.beam_refs[k];
+    if (!(r.length0 > 0.0 && std::isfinite(r.length0)))
+      ctx.fail_read(row("beam_ref/length0", k) + "expected a length > 0, found " + num(r.length0));
+    if (!(r.radius > 0.0 && std::isfinite(r.radius)))
+      ctx.fail_read(row("beam_ref/radius", k) + "expected a radius > 0, found " + num(r.radius));
+    const std::pair<const char*, const Vec3*> unit[] = {{"beam_ref/dir1", &r.dir1},
+                                                        {"beam_ref/dir2", &r.dir2},
+                                                        {"beam_ref/perp1", &r.perp1},
+                                                        {"beam_ref/perp2", &r.perp2}};
+    for (const auto& [name, v] : unit)
+      if (!(std::abs(v->squaredNorm() - 1.0) <= 1e-9))
+        ctx.fail_read(row(name, k) + "expected a unit vector, found " + vec_text(*v));
+    // A sample starts stress-free: each beam's reference is the state of its two elements.
+    const auto i = static_cast<std::size_t>(s.bonds[k][0]);
+    const auto j = static_cast<std::size_t>(s.bonds[k][1]);
+    const Vec3 d = s.position[j] - s.position[i];
+    const double L = d.norm();
+    const Vec3 n1 = s.orientation[i] * r.dir1, n2 = s.orientation[j] * r.dir2;
+    const Vec3 t1 = s.orientation[i] * r.perp1, t2 = s.orientation[j] * r.perp2;
+    if (!(std::abs(L - r.length0) <= 1e-9 * r.length0) || !((n1 - d / L).norm() <= 1e-9) ||
+        !((n2 - d / L).norm() <= 1e-9) || !((t1 - t2).norm() <= 1e-9))
+      ctx.fail_read("group 'beam_ref' row " + std::to_string(k) +
+                    ": expected the reference of a stress-free beam between elements " +
+                    std::to_string(i) + " and " + std::to_string(j) + " (" +
+                    (L > 0.0 ? num(L) + " m apart along " + vec_text(d / L)
+                             : std::string("at the same position")) +
+                    "), found length0 " + num(r.length0) + " and world directions " +
+                    vec_text(n1) + ", " + vec_text(n2));
+  }
+  const ShapeSpec& sh = s.shape;
+  const bool box = sh.kind == ShapeKind::box;
+  const bool ok = box ? (sh.size.array() > 0.0).all() && sh.size.allFinite()
+                      : sh.radius > 0.0 && sh.length > 0.0 && std::isfinite(sh.radius) &&
+                            std::isfinite(sh.length);
+  if (!ok)
+    ctx.fail_read(box ? "attribute 'shape/size': expected 3 lengths > 0, found " + vec_text(sh.size)
+                      : "attributes 'shape/radius' and 'shape/length': expected lengths > 0, "
+                        "found " + num(sh.radius) + " and " + num(sh.length));
+  const SampleReport& r = s.report;
+  if (r.elements != static_cast<std::int64_t>(n) ||
+      r.beams != static_cast<std::int64_t>(s.bonds.size()))
+    ctx.fail_read("group 'report' describes " + std::to_string(r.elements) + " elements and " +
+                  std::to_string(r.beams) + " beams, the datasets hold " + std::to_string(n) +
+                  " and " + std::to_string(s.bonds.size()));
+  double volume = 0.0;
+  for (double ri : s.radius) volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
+  const double phi = volume / sh.volume();
+  if (!(std::abs(phi - r.volume_fraction) <= 1e-9 * phi))
+    ctx.fail_read("group 'report' gives the volume fraction " + num(r.volume_fraction) +
+                  ", the radii and the shape give " + num(phi));
 }
 
 Vec3 vec_at(const std::vector<double>& a, std::size_t i) {
@@ -292,6 +398,7 @@ Sample load_sample(const std::string& path, SampleFileInfo& info) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) r.fabric(i, j) = fabric[static_cast<std::size_t>(3 * i + j)];
   }
+  check_contents(s, ctx);
   return s;
 }
 

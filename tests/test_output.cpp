@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -329,7 +330,9 @@ Sample small_sample() {
   SampleReport& r = s.report;
   r.elements = 5;
   r.beams = 4;
-  r.volume_fraction = 0.6312345678901234;
+  double volume = 0.0;  // the file's report must agree with its radii and shape
+  for (double ri : s.radius) volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
+  r.volume_fraction = volume / s.shape.volume();
   r.cardinal_mean = 1.6;
   r.cardinal_min = 1;
   r.cardinal_max = 2;
@@ -346,6 +349,25 @@ Sample small_sample() {
   r.dropped_edges = 11;
   r.surface_fraction = 0.8;
   return s;
+}
+
+// Beam references of a stress-free sample (what a sample file must hold): each beam's chord
+// and a perpendicular, seen from both ends' frames (orientation empty: identities).
+std::vector<BeamRef> stress_free_refs(const Sample& s, const std::vector<Quat>& orientation) {
+  std::vector<BeamRef> refs;
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
+    const auto i = static_cast<std::size_t>(s.bonds[k][0]);
+    const auto j = static_cast<std::size_t>(s.bonds[k][1]);
+    const Quat qi = orientation.empty() ? Quat::Identity() : orientation[i];
+    const Quat qj = orientation.empty() ? Quat::Identity() : orientation[j];
+    const Vec3 d = s.position[j] - s.position[i];
+    const Vec3 n = d.normalized();
+    const double t = static_cast<double>(k);
+    const Vec3 p = Eigen::AngleAxisd(0.3 + t, n) * n.unitOrthogonal();
+    refs.push_back(BeamRef{d.norm(), 0.1e-3 * (1 + t), qi.conjugate() * n, qj.conjugate() * n,
+                           qi.conjugate() * p, qj.conjugate() * p});
+  }
+  return refs;
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -369,16 +391,10 @@ TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
   TempDir dir("sample");
   const Sample s = small_sample();
   std::vector<Quat> orientation;
-  std::vector<BeamRef> refs;
   for (std::size_t i = 0; i < s.size(); ++i)
     orientation.push_back(
         Quat(Eigen::AngleAxisd(0.1 + 0.2 * static_cast<double>(i), Vec3(3, -1, 2).normalized())));
-  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
-    const double t = static_cast<double>(k);
-    refs.push_back(BeamRef{1e-3 / 3.0 + t, 0.1e-3 * (1 + t), Vec3(1, t, 2).normalized(),
-                           Vec3(-1, 0.5, t).normalized(), Vec3(0, 1, 1.0 / 3).normalized(),
-                           Vec3(t, 0, 1).normalized()});
-  }
+  std::vector<BeamRef> refs = stress_free_refs(s, orientation);
   const std::string path = dir.file("sample.h5");
   const std::string deck = "sample:\n  source: random\n  elements: 5\n";
   save_sample(path, s, refs, orientation, deck, 0xDEADBEEFCAFEull);
@@ -430,7 +446,7 @@ TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
   CHECK(a.surface_fraction == b.surface_fraction);
 
   // Empty orientation list: identities are stored.
-  save_sample(dir.file("id.h5"), s, refs, {}, deck, 1);
+  save_sample(dir.file("id.h5"), s, stress_free_refs(s, {}), {}, deck, 1);
   const Sample li = load_sample(dir.file("id.h5"));
   for (const auto& q : li.orientation) CHECK(q.coeffs() == Quat::Identity().coeffs());
 
@@ -439,8 +455,12 @@ TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
   s2.position.pop_back();
   s2.radius.pop_back();
   s2.bonds.pop_back();
-  refs.pop_back();
-  save_sample(path, s2, refs, {}, deck, 2);
+  s2.report.elements = 4;
+  s2.report.beams = 3;
+  s2.report.volume_fraction *= 0.0;
+  for (double ri : s2.radius) s2.report.volume_fraction += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
+  s2.report.volume_fraction /= s2.shape.volume();
+  save_sample(path, s2, stress_free_refs(s2, {}), {}, deck, 2);
   CHECK(load_sample(path).size() == 4);
 
   CHECK_THROWS_AS(save_sample(dir.file("x.h5"), s, {}, {}, deck, 1), InternalError);
@@ -467,8 +487,7 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   expect_user_error(dir.file("fields.h5"), "not a granosim sample file");
 
   const Sample s = small_sample();
-  std::vector<BeamRef> refs(
-      s.bonds.size(), BeamRef{1, 1, Vec3::UnitX(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitY()});
+  const std::vector<BeamRef> refs = stress_free_refs(s, {});
   const std::string good = dir.file("good.h5");
   save_sample(good, s, refs, {}, "", 1);
 
@@ -504,6 +523,56 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                            H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
                          }),
                     "refers to element 99");
+  // Contents a deck would refuse, and a report that does not describe the datasets
+  // (nothing of these may reach a run: an internal error, NaN outputs or nonsense).
+  const auto put = [](hid_t f, const char* name, hid_t type, const void* data) {
+    H5 ds{H5Dopen2(f, name, H5P_DEFAULT), H5Dclose};
+    H5Dwrite(ds.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  };
+  double radius[5] = {2.5e-4, -2.6e-4, 2.7e-4, 2.8e-4, 2.9e-4};
+  expect_user_error(edit("rneg.h5", [&](hid_t f) { put(f, "radius", H5T_NATIVE_DOUBLE, radius); }),
+                    "dataset 'radius' row 1: expected a radius > 0, found -0.00026");
+  std::vector<double> pos(15, 0.0);
+  for (std::size_t i = 0; i < 5; ++i)
+    for (int c = 0; c < 3; ++c) pos[3 * i + static_cast<std::size_t>(c)] = s.position[i][c];
+  pos[7] = std::numeric_limits<double>::quiet_NaN();
+  expect_user_error(edit("pnan.h5", [&](hid_t f) { put(f, "position", H5T_NATIVE_DOUBLE, pos.data()); }),
+                    "dataset 'position' row 2: expected a finite position");
+  const std::vector<double> q0(20, 0.0);
+  expect_user_error(edit("qzero.h5", [&](hid_t f) { put(f, "orientation", H5T_NATIVE_DOUBLE, q0.data()); }),
+                    "dataset 'orientation' row 0: expected a unit quaternion");
+  const std::int32_t dup[8] = {0, 1, 0, 2, 1, 3, 1, 0};
+  expect_user_error(edit("dup.h5", [&](hid_t f) { put(f, "bonds", H5T_NATIVE_INT32, dup); }),
+                    "dataset 'bonds' row 3: elements 0 and 1 are joined again (also row 0)");
+  const std::int32_t self[8] = {0, 1, 0, 2, 2, 2, 3, 4};
+  expect_user_error(edit("self.h5", [&](hid_t f) { put(f, "bonds", H5T_NATIVE_INT32, self); }),
+                    "dataset 'bonds' row 2: expected two different elements");
+  std::vector<double> l0(4);
+  for (std::size_t k = 0; k < 4; ++k) l0[k] = refs[k].length0;
+  l0[1] *= 1.01;
+  expect_user_error(edit("l0.h5", [&](hid_t f) { put(f, "beam_ref/length0", H5T_NATIVE_DOUBLE, l0.data()); }),
+                    "group 'beam_ref' row 1: expected the reference of a stress-free beam");
+  const std::int64_t six = 6;
+  expect_user_error(edit("count.h5",
+                         [&](hid_t f) {
+                           H5 g{H5Gopen2(f, "report", H5P_DEFAULT), H5Gclose};
+                           H5 a{H5Aopen(g.id, "elements", H5P_DEFAULT), H5Aclose};
+                           H5Awrite(a.id, H5T_NATIVE_INT64, &six);
+                         }),
+                    "group 'report' describes 6 elements and 4 beams, the datasets hold 5 and 4");
+  // A declared size no sample can have (a damaged header): refused before any allocation.
+  expect_user_error(edit("huge.h5",
+                         [](hid_t f) {
+                           H5Ldelete(f, "position", H5P_DEFAULT);
+                           hsize_t d[2] = {1000000000000ull, 3}, chunk[2] = {1024, 3};
+                           H5 sp{H5Screate_simple(2, d, nullptr), H5Sclose};
+                           H5 pl{H5Pcreate(H5P_DATASET_CREATE), H5Pclose};
+                           H5Pset_chunk(pl.id, 2, chunk);
+                           H5 ds{H5Dcreate2(f, "position", H5T_IEEE_F64LE, sp.id, H5P_DEFAULT,
+                                            pl.id, H5P_DEFAULT),
+                                 H5Dclose};
+                         }),
+                    "dataset 'position' declares 1000000000000 rows");
   // Missing attribute.
   expect_user_error(
       edit("noattr.h5", [](hid_t f) { H5Adelete_by_name(f, "report", "beams", H5P_DEFAULT); }),

@@ -198,6 +198,31 @@ TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {
   sort_spatially(again);
   CHECK(again.position == s.position);
   CHECK(again.bonds == s.bonds);
+
+  // Saved beam references follow their beams: still the chord from the first end to the
+  // second (both ends' frames are the identity here) after ends trade places.
+  Sample refd = build_lattice(spec);
+  bond_cutoff(refd, 1.05);
+  std::reverse(refd.position.begin(), refd.position.end());  // most bonds get i > j after the sort
+  for (const auto& b : refd.bonds) {
+    const Vec3 n = (refd.position[static_cast<std::size_t>(b[1])] -
+                    refd.position[static_cast<std::size_t>(b[0])])
+                       .normalized();
+    const Vec3 p = n.unitOrthogonal();
+    refd.beam_refs.push_back(BeamRef{1e-6, 1e-7, n, n, p, p});
+  }
+  sort_spatially(refd);
+  bool stress_free = true;
+  for (std::size_t k = 0; k < refd.bonds.size(); ++k) {
+    const auto& b = refd.bonds[k];
+    const Vec3 n = (refd.position[static_cast<std::size_t>(b[1])] -
+                    refd.position[static_cast<std::size_t>(b[0])])
+                       .normalized();
+    const BeamRef& r = refd.beam_refs[k];
+    stress_free = stress_free && (r.dir1 - n).norm() < 1e-12 && (r.dir2 - n).norm() < 1e-12 &&
+                  r.perp1 == r.perp2 && std::abs(r.perp1.dot(n)) < 1e-12;
+  }
+  CHECK(stress_free);
 }
 
 TEST_CASE("bad lattice and shape parameters are user errors naming the key", "[sample]") {

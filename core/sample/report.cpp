@@ -77,9 +77,12 @@ void sort_spatially(Sample& s) {
     bond = {new_of[static_cast<std::size_t>(bond[0])], new_of[static_cast<std::size_t>(bond[1])]};
     if (bond[0] > bond[1]) {
       std::swap(bond[0], bond[1]);
-      if (refs) {
-        std::swap(s.beam_refs[b].dir1, s.beam_refs[b].dir2);
-        std::swap(s.beam_refs[b].perp1, s.beam_refs[b].perp2);
+      if (refs) {  // the ends trade places: the chord from the first to the second reverses
+        BeamRef& r = s.beam_refs[b];
+        std::swap(r.dir1, r.dir2);
+        r.dir1 = -r.dir1;
+        r.dir2 = -r.dir2;
+        std::swap(r.perp1, r.perp2);
       }
     }
   }
