@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -34,11 +35,11 @@ const CLI::Validator kThreadCount(
       } catch (const std::exception&) {
         end = 0;
       }
-      if (end == 0 || end != s.size() || v < 1)
-        return "expected a whole number of threads, 1 or more, found '" + s + "'";
+      if (end == 0 || end != s.size() || v < 1 || v > 1024)
+        return "expected a whole number of threads from 1 to 1024, found '" + s + "'";
       return {};
     },
-    "INT>=1");
+    "INT in [1, 1024]");
 
 void add_common(CLI::App* cmd, Args& a, bool with_out) {
   cmd->add_option("deck", a.deck, "YAML deck")->required();
@@ -115,6 +116,12 @@ int main(int argc, char** argv) {
   } catch (const granosim::NumericalError& e) {
     std::cerr << "granosim: numerical failure: " << e.what() << "\n";
     return 3;
+  } catch (const std::bad_alloc&) {
+    // Before the output directory exists (everything that reads or builds the input comes
+    // first), so nothing is half-written.
+    std::cerr << "granosim: error: out of memory: the input needs more memory than this process "
+                 "can have (fewer elements, or a machine with more memory)\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "granosim: " << e.what() << "\n";
     return 1;

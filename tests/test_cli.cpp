@@ -343,15 +343,37 @@ TEST_CASE("cli: packing_profile finds the looser layer along the faces of a pack
 }
 
 TEST_CASE("cli: a bad --threads value is refused with a clear message", "[cli]") {
-  for (const char* bad : {"0", "-1", "1.5", "two"}) {
+  for (const char* bad : {"0", "-1", "1.5", "two", "1025", "2147483647"}) {
     const std::string out = scratch("bad_threads");
     const auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --out " + out +
                            " --threads " + bad);
     INFO(r.output);
     CHECK(r.code == 2);
-    CHECK_THAT(r.output, Catch::Contains("--threads: expected a whole number of threads, 1 or "
-                                         "more, found '" +
+    CHECK_THAT(r.output, Catch::Contains("--threads: expected a whole number of threads from 1 "
+                                         "to 1024, found '" +
                                          std::string(bad) + "'"));
     CHECK_FALSE(fs::exists(out));
   }
+}
+
+TEST_CASE("cli: a sample larger than this machine's memory is refused before it is built",
+          "[cli][sample]") {
+  // 1.5e8 elements (under the 2e8 cap) need at least 150 GB; a lattice spacing the same way.
+  {
+    const std::string out = scratch("too_big");
+    const auto r = run_cli("run " + kSource +
+                           "/decks/packing_cube.yaml --quiet --set sample.elements=150000000 --out " + out);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("sample.elements: 1.5e+08 elements need at least"));
+    CHECK_THAT(r.output, Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
+    CHECK_FALSE(fs::exists(out));
+  }
+  const std::string out = scratch("too_big_lattice");
+  const auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set \"sample.spacing=0.02 um\" --out " + out);
+  INFO(r.output);
+  CHECK(r.code == 2);
+  CHECK_THAT(r.output, Catch::Contains("sample.spacing: "));
+  CHECK_THAT(r.output, Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
+  CHECK_FALSE(fs::exists(out));
 }

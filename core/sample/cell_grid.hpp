@@ -148,6 +148,9 @@ std::vector<std::array<Index, 2>> find_pairs(const std::vector<Vec3>& points, do
 std::string format_vec(const Vec3& v);
 // Smallest extent of the shape (box edge, or min(diameter, length) of a cylinder), m.
 double shape_min_extent(const ShapeSpec& shape);
+// Throws a UserError naming `key` when `count` elements cannot fit in this machine's memory
+// (a lower bound of 1 kB per element; a run of a Delaunay sample takes about 2 kB).
+void check_memory_for(double count, const std::string& key);
 
 // Largest element of a non-empty vector.
 inline double max_of(const std::vector<double>& v) {

@@ -58,6 +58,7 @@ Sample build_lattice(const SampleSpec& spec) {
        << " elements in the " << shape_name(shape) << ", more than the 2e8 supported";
     throw UserError(os.str());
   }
+  detail::check_memory_for(estimate, "sample.spacing");
 
   // Origin: one lattice point at distance r from the lower faces (box), or on the axis at
   // x = r (cylinder); the kept set is centred afterwards.

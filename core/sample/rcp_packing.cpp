@@ -497,9 +497,10 @@ Sample build_random(const SampleSpec& spec) {
     throw UserError(os.str());
   }
   if (count > 2e8) {
-    os << "sample.elements: " << count << " elements are more than the 2e8 supported";
+    os << (spec.elements > 0 ? "sample.elements: " : "sample.mean_radius: ") << count << " elements are more than the 2e8 supported";
     throw UserError(os.str());
   }
+  detail::check_memory_for(count, spec.elements > 0 ? "sample.elements" : "sample.mean_radius");
   const auto n = static_cast<std::size_t>(count);
 
   // Radii (units of r̄), rescaled so that the volume fraction is exactly the target.

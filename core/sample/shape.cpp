@@ -5,6 +5,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include "core/sample/cell_grid.hpp"
 #include "core/sample/sample.hpp"
 #include "core/state/error.hpp"
@@ -44,6 +46,20 @@ std::string format_vec(const Vec3& v) {
   os.precision(6);
   os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
   return os.str();
+}
+
+void check_memory_for(double count, const std::string& key) {
+  constexpr double kBytesPerElement = 1024.0;
+  const double pages = static_cast<double>(sysconf(_SC_PHYS_PAGES));
+  const double page = static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  if (!(pages > 0.0 && page > 0.0)) return;  // unknown: let the allocation decide
+  const double have = pages * page, need = count * kBytesPerElement;
+  if (need <= have) return;
+  std::ostringstream os;
+  os.precision(3);
+  os << key << ": " << count << " elements need at least " << need / 1e9
+     << " GB of memory (1 kB each at the least), this machine has " << have / 1e9 << " GB";
+  throw UserError(os.str());
 }
 
 double shape_min_extent(const ShapeSpec& shape) {
