@@ -1,5 +1,7 @@
 #include "io/calibrate.hpp"
 
+#include <unistd.h>
+
 #include <omp.h>
 
 #include <chrono>
@@ -138,6 +140,26 @@ std::string g17(double v) {
   return b;
 }
 
+// Where results will go, checked before the computation (which can take hours): refused now
+// if it cannot be made (a regular file in the way, no write permission). Nothing is created
+// until the results exist.
+void check_target(const fs::path& p, bool directory, const std::string& key) {
+  std::error_code ec;
+  if (directory ? fs::exists(p, ec) && !fs::is_directory(p, ec) : fs::is_directory(p, ec))
+    throw UserError(key + ": '" + p.string() + "' exists and is " +
+                    (directory ? "not a directory" : "a directory; expected a file path"));
+  fs::path a = directory ? p : p.parent_path();
+  if (a.empty()) a = ".";
+  while (!fs::exists(a, ec) && a.has_parent_path() && a.parent_path() != a) a = a.parent_path();
+  if (!fs::exists(a, ec)) a = ".";
+  if (!fs::is_directory(a, ec))
+    throw UserError(key + ": '" + p.string() + "' cannot be made: '" + a.string() +
+                    "' is not a directory");
+  if (access(a.c_str(), W_OK | X_OK) != 0)
+    throw UserError(key + ": '" + p.string() + "' cannot be made: no permission to write in '" +
+                    a.string() + "'");
+}
+
 }  // namespace
 
 int calibrate_config(const RunConfig& config, const std::string& deck_path,
@@ -152,9 +174,11 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   const auto t0 = std::chrono::steady_clock::now();
   const std::string dir = opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
   Calibrator cal(config, dir);
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
+  // The YAML fragment decks include.
+  const std::string frag = cb.output.empty() ? (fs::path(dir) / "material.yaml").string()
+                                             : cb.output;
+  check_target(dir, true, "--out");
+  if (!cb.output.empty()) check_target(frag, false, "calibrate.output");
 
   // Step 1: radius ratio for the target ν_M (regula falsi, Illinois variant).
   const double target_nu = cb.poisson_ratio;
@@ -223,13 +247,13 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
     std::printf("calibrate: failure stress = %.4f x threshold + %.4g Pa -> threshold %.6g Pa\n",
                 slope, intercept, threshold);
   }
-  cal.write_rows();
+  std::error_code ec;
+  const bool dir_is_new = !fs::exists(dir, ec);
+  fs::create_directories(dir, ec);
+  if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  // The YAML fragment decks include.
-  const std::string frag = cb.output.empty() ? (fs::path(dir) / "material.yaml").string()
-                                             : cb.output;
   std::ostringstream y;
   const std::time_t now = std::time(nullptr);
   char date[32];
@@ -248,14 +272,31 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   if (cb.failure)
     y << "failure:\n  criterion: hydrostatic\n  hydrostatic_threshold: " << g17(threshold)
       << "\n";
-  fs::create_directories(fs::path(frag).parent_path().empty() ? fs::path(".")
-                                                              : fs::path(frag).parent_path());
+  // The fragment first: if it cannot be written, no other output is left behind.
+  const auto fail = [&](const std::string& what) {
+    if (dir_is_new) fs::remove_all(dir, ec);
+    throw UserError("calibrate.output: " + frag + ": " + what);
+  };
+  if (!fs::path(frag).parent_path().empty()) {
+    fs::create_directories(fs::path(frag).parent_path(), ec);
+    if (ec) fail("cannot create its directory: " + ec.message());
+  }
   {
     std::ofstream f(frag + ".tmp");
     f << y.str();
-    if (!f) throw UserError(frag + ": cannot write the calibration fragment");
+    f.close();
+    if (!f) {
+      fs::remove(frag + ".tmp", ec);
+      fail("cannot write the calibration fragment");
+    }
   }
-  fs::rename(frag + ".tmp", frag);
+  fs::rename(frag + ".tmp", frag, ec);
+  if (ec) {
+    const std::string why = ec.message();
+    fs::remove(frag + ".tmp", ec);
+    fail("cannot write the calibration fragment: " + why);
+  }
+  cal.write_rows();
 
   Summary s;
   s.set("deck", deck_path);

@@ -165,7 +165,22 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
     INFO(r.output);
     CHECK(r.code == 2);
     CHECK_THAT(r.output, Catch::Contains("calibrate.poisson_ratio"));
-    CHECK_FALSE(fs::exists(fs::path(out) / "material.yaml"));
+    CHECK_FALSE(fs::exists(out));  // nothing created: the outputs come after the computation
+  }
+  SECTION("a fragment path that cannot be made is refused before the computation") {
+    const std::string out = scratch("frag");
+    const std::string blocker = scratch("frag_blocker");
+    std::ofstream(blocker) << "a regular file\n";
+    for (const std::string& frag : {blocker + "/material.yaml", fs::temp_directory_path().string()}) {
+      const Cli r = run_cli("calibrate " + kDeck + " --set sample.elements=1000 --set calibrate.seeds=1"
+                            " --set calibrate.output=" + frag + " --threads 1 --out " + out);
+      INFO(r.output);
+      CHECK(r.code == 2);
+      CHECK_THAT(r.output, Catch::Contains("calibrate.output: '" + frag + "'"));
+      CHECK_THAT(r.output, !Catch::Contains("step 1"));  // before any tensile run
+      CHECK_FALSE(fs::exists(out));
+    }
+    fs::remove(blocker);
   }
   SECTION("sample too small for transferable parameters") {
     const std::string out = scratch("small");
