@@ -287,11 +287,19 @@ void FieldWriter::Impl::write_xmf() const {
     std::ofstream out(tmp, std::ios::trunc);
     out << os.str();
     out.flush();
-    if (!out) throw UserError(xmf + ": cannot write (temporary file " + tmp + ")");
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw UserError(xmf + ": cannot write (temporary file " + tmp + ")");
+    }
   }
   std::error_code ec;
   fs::rename(tmp, xmf, ec);
-  if (ec) throw UserError(xmf + ": cannot write: " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    fs::remove(tmp, ec);  // no temporary file left behind
+    throw UserError(xmf + ": cannot write: " + why);
+  }
 }
 
 }  // namespace granosim

@@ -130,7 +130,11 @@ void Summary::write(const std::string& path) const {
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw UserError(path + ": cannot write: " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(tmp, ec);  // no temporary file left behind
+    throw UserError(path + ": cannot write: " + why);
+  }
 }
 
 }  // namespace granosim
