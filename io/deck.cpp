@@ -918,8 +918,12 @@ class Reader {
     std::error_code ec;
     const fs::path full = fs::absolute(base / v.word, ec).lexically_normal();
     if (!fs::is_regular_file(full, ec)) {
-      e_.add(v.src, p, "expected an existing file, found '" + v.word + "' (no such file: " +
-                           full.string() + ")");
+      const bool there = fs::exists(full, ec);
+      e_.add(v.src, p,
+             "expected an existing file, found '" + v.word + "' (" +
+                 (!there ? "no such file: "
+                         : fs::is_directory(full, ec) ? "a directory: " : "not a regular file: ") +
+                 full.string() + ")");
       return v.word;
     }
     v.word = full.string();

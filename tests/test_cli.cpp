@@ -231,6 +231,26 @@ TEST_CASE("cli: a list sample runs; a shape smaller than its elements is refused
   CHECK(!fs::exists(dir + "/tiny"));
 }
 
+TEST_CASE("cli: errors found after validation name the key and say what is wrong",
+          "[cli]") {
+  const std::string out = scratch("late_errors");
+  const auto late = [&](const std::string& deck, const std::string& set) {
+    const auto r = run_cli("run " + kSource + "/decks/" + deck + " --quiet --set \"" + set +
+                           "\" --out " + out);
+    CHECK(r.code == 2);
+    CHECK_FALSE(fs::exists(out));
+    return r.output;
+  };
+  CHECK_THAT(late("bar_pull.yaml", "boundary[0].thickness=1 nm"),
+             Catch::Contains("boundary[0] (group 'clamp'): its region selects no element"));
+  CHECK_THAT(late("bar_pull.yaml", "material.density=4.9e-324"),
+             Catch::Contains("'auto' found no usable beam stiffness"));
+  CHECK_THAT(late("bar_pull.yaml", "beam.young_modulus=4.9e-324"),
+             Catch::Contains("check beam.young_modulus, beam.radius_ratio and material.density"));
+  CHECK_THAT(late("bar_pull.yaml", "sample.file=" + kSource),
+             Catch::Contains("(a directory: "));
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit

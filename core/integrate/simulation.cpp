@@ -69,10 +69,18 @@ Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
   dt_stable = stable_time_step(el, beams, beam_material);
   const auto& in = config.integrator;
   if (in.auto_time_step) {
-    if (!std::isfinite(dt_stable)) {
+    if (!std::isfinite(dt_stable) || !(dt_stable > 0.0)) {
       throw UserError(
-          "integrator.time_step: 'auto' needs at least one beam to estimate the time step; "
-          "give a fixed time step for a sample without beams");
+          beams.size() == 0
+              ? "integrator.time_step: 'auto' needs at least one beam to estimate the time step; "
+                "give a fixed time step for a sample without beams"
+              : "integrator.time_step: 'auto' found no usable beam stiffness (sqrt(m/k) = " +
+                    [&] {
+                      std::ostringstream os;
+                      os << dt_stable;
+                      return os.str();
+                    }() +
+                    " s): check beam.young_modulus, beam.radius_ratio and material.density");
     }
     dt = in.safety * dt_stable;
   } else {

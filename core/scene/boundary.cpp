@@ -46,13 +46,15 @@ std::vector<Index> select_region(const Elements& el, const RegionSpec& r) {
 }
 
 BoundaryStage::BoundaryStage(Simulation& sim, const std::vector<GroupSpec>& specs) {
-  for (const auto& s : specs) {
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    const GroupSpec& s = specs[k];
     Group g;
     g.spec = s;
     g.members = select_region(sim.el, s.region);
     if (g.members.empty()) {
-      throw UserError("boundary group '" + s.name +
-                      "': its region selects no element (check region, face, thickness)");
+      throw UserError("boundary[" + std::to_string(k) + "] (group '" + s.name +
+                      "'): its region selects no element of this sample (check region, face, "
+                      "thickness, min/max)");
     }
     for (Index i : g.members) g.centroid0 += sim.el.position[static_cast<std::size_t>(i)];
     g.centroid0 /= static_cast<double>(g.members.size());

@@ -49,7 +49,9 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   if (left_.empty() || right_.empty())
     throw UserError("test.grip_thickness: a grip selects no element; make it thicker");
   if (spec.kind == TestKind::tensile && lateral_.empty())
-    throw UserError("test.middle_fraction: no lateral-surface element in the middle part");
+    throw UserError("test.middle_fraction: no lateral-surface element in the middle part of the "
+                    "sample between the grips (grips too thick for the sample, test.grip_thickness, "
+                    "or a middle part too short)");
   cl0_ = centroid(sim.el, left_);
   cr0_ = centroid(sim.el, right_);
   sep0_ = cr0_.x() - cl0_.x();
