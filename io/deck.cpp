@@ -269,7 +269,16 @@ struct Loader {
     }
     YAML::Node node;
     try {
-      node = YAML::Load(in);
+      const std::vector<YAML::Node> docs = YAML::LoadAll(in);
+      if (!docs.empty()) node = docs[0];
+      // A second document would be ignored: a deck is one map (an empty one after a
+      // trailing '---' is harmless).
+      for (std::size_t k = 1; k < docs.size(); ++k) {
+        if (docs[k].IsNull()) continue;
+        errors.add(mark_src(display, docs[k].Mark(), Src{display, 1, 1}), "",
+                   "expected one YAML document, found another one (after '---')");
+        break;
+      }
     } catch (const YAML::Exception& x) {
       errors.add(Src{display, x.mark.line + 1, x.mark.column + 1}, "",
                  "YAML syntax error: " + x.msg);
@@ -357,6 +366,10 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
   std::vector<Seg> segs;
   std::string part;
   bool ok = true;
+  // An empty segment (sample..spacing, a leading or trailing dot) is not a key path.
+  if (key.front() == '.' || key.back() == '.' || key.find("..") != std::string::npos ||
+      key.find(".[") != std::string::npos)
+    ok = false;
   for (std::size_t i = 0; i <= key.size() && ok; ++i) {
     const char c = i < key.size() ? key[i] : '.';
     if (c == '.' || c == '[') {
@@ -522,6 +535,9 @@ std::string number_cell(const Tree& t, Dimension dim, const Range& range,
   if (t.type != Tree::Type::scalar) return "expected " + expected + ", found " + describe(t);
   const QuantityParse q = parse_quantity(t.text, dim);
   if (!q.ok) return q.error;
+  // A key without a declared range takes finite numbers only (a range may admit inf).
+  if (range.any && !std::isfinite(q.value))
+    return "expected " + expected + " (a finite number), found " + describe(t);
   if (!range.contains(q.value)) return "expected " + expected + ", found " + describe(t);
   out = q.value;
   return "";

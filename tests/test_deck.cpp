@@ -286,7 +286,7 @@ TEST_CASE("overrides given with --set win over the deck and its includes", "[dec
 
   const auto msgs = deck_errors(deck, {"beam.young_modulos=1", "sample.spacing=3 furlong",
                                        "boundary[7].velocity=[0, 0, 0]", "nonsense",
-                                       "integrator.alpha=2"});
+                                       "integrator.alpha=2", "sample..spacing=1"});
   CHECK(any_contains(msgs, "--set beam.young_modulos=1: beam.young_modulos: unknown key (did you "
                            "mean 'young_modulus'?)"));
   CHECK(any_contains(msgs, "--set sample.spacing=3 furlong: sample.spacing: expected a length "
@@ -296,7 +296,8 @@ TEST_CASE("overrides given with --set win over the deck and its includes", "[dec
   CHECK(any_contains(msgs, "--set nonsense: expected KEY=VALUE"));
   CHECK(any_contains(msgs, "--set integrator.alpha=2: integrator.alpha: expected a number in "
                            "[0, 1), found '2'"));
-  CHECK(msgs.size() == 5);
+  CHECK(any_contains(msgs, "--set sample..spacing=1: expected KEY.PATH=VALUE"));  // empty segment
+  CHECK(msgs.size() == 6);
 }
 
 TEST_CASE("later includes win over earlier ones; --set can add sections", "[deck]") {
