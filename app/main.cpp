@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -68,6 +69,15 @@ int dispatch(int argc, char** argv) {
   add_common(calibrate, a, true);
   app.add_subcommand("schema", "List every deck key: type, unit, default, range, meaning");
 
+  // The first word names the subcommand: an unknown one is named as such (CLI11 would say
+  // that a subcommand is required).
+  const std::vector<std::string> names = {"run", "check", "sample", "calibrate", "schema"};
+  if (argc > 1 && argv[1][0] != '-' &&
+      std::find(names.begin(), names.end(), std::string(argv[1])) == names.end()) {
+    std::cerr << "granosim: error: unknown subcommand '" << argv[1]
+              << "' (expected run, check, sample, calibrate or schema; see --help)\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

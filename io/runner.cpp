@@ -214,6 +214,10 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
 
   std::cout << "granosim " << GRANOSIM_VERSION << ": " << deck_path
             << (config.title.empty() ? "" : " (" + config.title + ")") << "\n";
+  if (config.sample.source == SampleSource::file)
+    std::cout << "sample: read from " << config.sample.file
+              << " (shape, elements and beams come from the file; the deck's keys that "
+                 "generate a sample are not used)\n";
   print_report(std::cout, sample.report);
   const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
   warn_criteria(misses);

@@ -249,6 +249,13 @@ TEST_CASE("cli: errors found after validation name the key and say what is wrong
              Catch::Contains("check beam.young_modulus, beam.radius_ratio and material.density"));
   CHECK_THAT(late("bar_pull.yaml", "sample.file=" + kSource),
              Catch::Contains("(a directory: "));
+  // An indenter that would jump over the contacts in one step (it tunnelled through the
+  // sample with zero force and exit 0).
+  CHECK_THAT(late("indentation_quick.yaml", "indenter.velocity=1e300"),
+             Catch::Contains("more than 1 % of the smallest element radius"));
+  const auto r = run_cli("bogus " + kSource + "/decks/bar_pull.yaml");
+  CHECK(r.code == 2);
+  CHECK_THAT(r.output, Catch::Contains("unknown subcommand 'bogus'"));
 }
 
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {

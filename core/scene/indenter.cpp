@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <sstream>
 
 #include "core/model/hertz.hpp"
 #include "core/scene/boundary.hpp"
@@ -21,6 +22,17 @@ IndenterStage::IndenterStage(Simulation& sim, const IndenterSpec& spec)
                                     material_poisson_);
   const Bounds bb = sphere_bounds(sim.el);
   max_radius_ = *std::max_element(sim.el.radius.begin(), sim.el.radius.end());
+  // The contact law is sampled once per step: an indenter that moves a large part of an
+  // element per step jumps over the contact (or through the sample) instead of loading it.
+  const double r_min = *std::min_element(sim.el.radius.begin(), sim.el.radius.end());
+  if (!(std::abs(spec_.velocity) * sim.dt <= 0.01 * r_min)) {
+    std::ostringstream os;
+    os << "indenter.velocity: " << spec_.velocity << " m/s moves the indenter "
+       << std::abs(spec_.velocity) * sim.dt << " m per step (time step " << sim.dt
+       << " s), more than 1 % of the smallest element radius (" << r_min
+       << " m): the contacts would be skipped; lower the velocity or the time step";
+    throw UserError(os.str());
+  }
   // Skin of the neighbour list: two element diameters' worth of radius is plenty for the
   // slow indenter (it moves v dt per step) and costs a few extra candidates only.
   margin_ = 2.0 * max_radius_;
