@@ -190,7 +190,8 @@ std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type, 
     if (cols != 0) want += "x" + std::to_string(cols);
     std::string found = (rank < 0 || !got) ? std::string("?") : std::string();
     for (int i = 0; got && i < rank && i < 4; ++i)
-      found += (i ? "x" : "") + std::to_string(static_cast<unsigned long long>(all[static_cast<std::size_t>(i)]));
+      found += (i ? "x" : "") +
+               std::to_string(static_cast<unsigned long long>(all[static_cast<std::size_t>(i)]));
     if (got && rank > 4) found += "x...";
     if (rank == 0) found = "scalar";
     ctx.fail_read("dataset '" + name + "' has shape " + found + ", expected " + want);

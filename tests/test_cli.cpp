@@ -185,7 +185,8 @@ TEST_CASE("cli: a blow-up between two guard checks writes no curve row or snapsh
     const std::string out = scratch("unstable_between");
     auto r = run_cli("run " + kSource +
                      "/decks/bar_pull.yaml --quiet --set integrator.time_step=1e-6 "
-                     "--set stop.max_steps=300" + std::string(extra) + " --out " + out);
+                     "--set stop.max_steps=300" +
+                     std::string(extra) + " --out " + out);
     INFO(r.output);
     CHECK(r.code == 3);
     CHECK_THAT(r.output, Catch::Contains("numerical instability"));
@@ -194,11 +195,12 @@ TEST_CASE("cli: a blow-up between two guard checks writes no curve row or snapsh
     CHECK(curves.find("inf") == std::string::npos);
     CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("numerical_failure"));
     // Every number in every snapshot is finite.
-    const auto check = granosim::test::run_shell("/usr/bin/python3 -c \"import h5py, numpy as np; f = h5py.File('" +
-                                 out + "/fields.h5', 'r'); bad = []; f.visititems(lambda n, d: "
-                                 "bad.append(n) if isinstance(d, h5py.Dataset) and d.dtype.kind "
-                                 "== 'f' and not np.isfinite(d[()]).all() else None); "
-                                 "print('snapshots', len(f['snapshots']), 'nonfinite', len(bad))\"");
+    const auto check = granosim::test::run_shell(
+        "/usr/bin/python3 -c \"import h5py, numpy as np; f = h5py.File('" + out +
+        "/fields.h5', 'r'); bad = []; f.visititems(lambda n, d: "
+        "bad.append(n) if isinstance(d, h5py.Dataset) and d.dtype.kind "
+        "== 'f' and not np.isfinite(d[()]).all() else None); "
+        "print('snapshots', len(f['snapshots']), 'nonfinite', len(bad))\"");
     INFO(check.output);
     CHECK_THAT(check.output, Catch::Contains("nonfinite 0"));
   }
@@ -211,14 +213,15 @@ TEST_CASE("cli: a list sample runs; a shape smaller than its elements is refused
   const std::string dir = scratch("list_sample");
   fs::create_directories(dir);
   const std::string deck = dir + "/list.yaml";
-  std::ofstream(deck) << "sample:\n"
-                         "  source: list\n"
-                         "  size: [3 um, 3 um, 3 um]\n"
-                         "  list:\n"
-                         "    elements: [[0, 0, 0, 0.5 um], [1 um, 0, 0, 0.5 um], [0, 1 um, 0, 0.5 um]]\n"
-                         "    beams: [[0, 1], [1, 2], [0, 2]]\n"
-                         "beam: {young_modulus: 72.5 GPa, radius_ratio: 0.5}\n"
-                         "stop: {max_steps: 50}\n";
+  std::ofstream(deck)
+      << "sample:\n"
+         "  source: list\n"
+         "  size: [3 um, 3 um, 3 um]\n"
+         "  list:\n"
+         "    elements: [[0, 0, 0, 0.5 um], [1 um, 0, 0, 0.5 um], [0, 1 um, 0, 0.5 um]]\n"
+         "    beams: [[0, 1], [1, 2], [0, 2]]\n"
+         "beam: {young_modulus: 72.5 GPa, radius_ratio: 0.5}\n"
+         "stop: {max_steps: 50}\n";
   auto ok = run_cli("run " + deck + " --quiet --out " + dir + "/ok");
   INFO(ok.output);
   CHECK(ok.code == 0);
@@ -231,8 +234,7 @@ TEST_CASE("cli: a list sample runs; a shape smaller than its elements is refused
   CHECK(!fs::exists(dir + "/tiny"));
 }
 
-TEST_CASE("cli: errors found after validation name the key and say what is wrong",
-          "[cli]") {
+TEST_CASE("cli: errors found after validation name the key and say what is wrong", "[cli]") {
   const std::string out = scratch("late_errors");
   const auto late = [&](const std::string& deck, const std::string& set) {
     const auto r = run_cli("run " + kSource + "/decks/" + deck + " --quiet --set \"" + set +
@@ -247,8 +249,7 @@ TEST_CASE("cli: errors found after validation name the key and say what is wrong
              Catch::Contains("'auto' found no usable beam stiffness"));
   CHECK_THAT(late("bar_pull.yaml", "beam.young_modulus=4.9e-324"),
              Catch::Contains("check beam.young_modulus, beam.radius_ratio and material.density"));
-  CHECK_THAT(late("bar_pull.yaml", "sample.file=" + kSource),
-             Catch::Contains("(a directory: "));
+  CHECK_THAT(late("bar_pull.yaml", "sample.file=" + kSource), Catch::Contains("(a directory: "));
   // An indenter that would jump over the contacts in one step (it tunnelled through the
   // sample with zero force and exit 0).
   CHECK_THAT(late("indentation_quick.yaml", "indenter.velocity=1e300"),
@@ -388,16 +389,20 @@ TEST_CASE("cli: a sample larger than this machine's memory is refused before it 
   // 1.5e8 elements (under the 2e8 cap) need at least 150 GB; a lattice spacing the same way.
   {
     const std::string out = scratch("too_big");
-    const auto r = run_cli("run " + kSource +
-                           "/decks/packing_cube.yaml --quiet --set sample.elements=150000000 --out " + out);
+    const auto r =
+        run_cli("run " + kSource +
+                "/decks/packing_cube.yaml --quiet --set sample.elements=150000000 --out " + out);
     INFO(r.output);
     CHECK(r.code == 2);
     CHECK_THAT(r.output, Catch::Contains("sample.elements: 1.5e+08 elements need at least"));
-    CHECK_THAT(r.output, Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
+    CHECK_THAT(r.output,
+               Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
     CHECK_FALSE(fs::exists(out));
   }
   const std::string out = scratch("too_big_lattice");
-  const auto r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set \"sample.spacing=0.02 um\" --out " + out);
+  const auto r =
+      run_cli("run " + kSource +
+              "/decks/bar_pull.yaml --quiet --set \"sample.spacing=0.02 um\" --out " + out);
   INFO(r.output);
   CHECK(r.code == 2);
   CHECK_THAT(r.output, Catch::Contains("sample.spacing: "));

@@ -458,7 +458,8 @@ TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
   s2.report.elements = 4;
   s2.report.beams = 3;
   s2.report.volume_fraction *= 0.0;
-  for (double ri : s2.radius) s2.report.volume_fraction += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
+  for (double ri : s2.radius)
+    s2.report.volume_fraction += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
   s2.report.volume_fraction /= s2.shape.volume();
   save_sample(path, s2, stress_free_refs(s2, {}), {}, deck, 2);
   CHECK(load_sample(path).size() == 4);
@@ -536,11 +537,13 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   for (std::size_t i = 0; i < 5; ++i)
     for (int c = 0; c < 3; ++c) pos[3 * i + static_cast<std::size_t>(c)] = s.position[i][c];
   pos[7] = std::numeric_limits<double>::quiet_NaN();
-  expect_user_error(edit("pnan.h5", [&](hid_t f) { put(f, "position", H5T_NATIVE_DOUBLE, pos.data()); }),
-                    "dataset 'position' row 2: expected a finite position");
+  expect_user_error(
+      edit("pnan.h5", [&](hid_t f) { put(f, "position", H5T_NATIVE_DOUBLE, pos.data()); }),
+      "dataset 'position' row 2: expected a finite position");
   const std::vector<double> q0(20, 0.0);
-  expect_user_error(edit("qzero.h5", [&](hid_t f) { put(f, "orientation", H5T_NATIVE_DOUBLE, q0.data()); }),
-                    "dataset 'orientation' row 0: expected a unit quaternion");
+  expect_user_error(
+      edit("qzero.h5", [&](hid_t f) { put(f, "orientation", H5T_NATIVE_DOUBLE, q0.data()); }),
+      "dataset 'orientation' row 0: expected a unit quaternion");
   const std::int32_t dup[8] = {0, 1, 0, 2, 1, 3, 1, 0};
   expect_user_error(edit("dup.h5", [&](hid_t f) { put(f, "bonds", H5T_NATIVE_INT32, dup); }),
                     "dataset 'bonds' row 3: elements 0 and 1 are joined again (also row 0)");
@@ -550,8 +553,9 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   std::vector<double> l0(4);
   for (std::size_t k = 0; k < 4; ++k) l0[k] = refs[k].length0;
   l0[1] *= 1.01;
-  expect_user_error(edit("l0.h5", [&](hid_t f) { put(f, "beam_ref/length0", H5T_NATIVE_DOUBLE, l0.data()); }),
-                    "group 'beam_ref' row 1: expected the reference of a stress-free beam");
+  expect_user_error(
+      edit("l0.h5", [&](hid_t f) { put(f, "beam_ref/length0", H5T_NATIVE_DOUBLE, l0.data()); }),
+      "group 'beam_ref' row 1: expected the reference of a stress-free beam");
   const std::int64_t six = 6;
   expect_user_error(edit("count.h5",
                          [&](hid_t f) {

@@ -117,7 +117,8 @@ void Simulation::build_gather_plan() {
   const std::size_t beams_per_chunk = kChunkBlocks * BeamBatch::kLanes;
   const std::size_t n_chunks =
       std::max<std::size_t>(1, (batch_.block_count() + kChunkBlocks - 1) / kChunkBlocks);
-  std::vector<std::uint32_t> last(n, 0);
+  std::vector<std::uint32_t>& last = last_chunk_;
+  last.assign(n, 0);
   first_chunk_.assign(n, 0);
   chunk_offset_.assign(n_chunks + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -287,13 +288,6 @@ void Simulation::beam_forces() {
     std::vector<Index>& pending = deferred_[tid];
     std::vector<Index>& ready = ready_[tid];
     pending.clear();
-    const auto last_of = [&](Index i) {
-      const std::size_t a = incidence.offset[static_cast<std::size_t>(i) + 1];
-      return a == incidence.offset[static_cast<std::size_t>(i)]
-                 ? std::size_t{0}
-                 : static_cast<std::size_t>(incidence.beam[a - 1]) /
-                       (kChunkBlocks * BeamBatch::kLanes);
-    };
     for (;;) {
       const std::size_t c = clock.next.fetch_add(1, std::memory_order_relaxed);
       if (c >= n_chunks) break;
@@ -303,7 +297,8 @@ void Simulation::beam_forces() {
       ready.clear();
       std::size_t kept = 0;
       for (const Index i : pending) {
-        if (clock.ready(first_chunk_[static_cast<std::size_t>(i)], last_of(i)))
+        const auto u = static_cast<std::size_t>(i);
+        if (clock.ready(first_chunk_[u], last_chunk_[u]))
           ready.push_back(i);
         else
           pending[kept++] = i;

@@ -137,10 +137,12 @@ class Simulation {
   static constexpr std::size_t kChunkBlocks = 64;
   std::vector<std::size_t> chunk_offset_;  // CSR over chunks of the elements ready there
   std::vector<Index> chunk_element_;
-  std::vector<std::uint32_t> first_chunk_;    // per element: chunk of its first beam
-  std::vector<std::vector<Index>> deferred_;  // per thread: elements waiting for other threads' chunks
-  std::vector<std::vector<Index>> ready_;     // per thread: gathered after the chunk
-  std::vector<double> beam_virial_;           // per beam d_b · force1 when compute_virial is set
+  std::vector<std::uint32_t> first_chunk_;  // per element: chunk of its first beam
+  std::vector<std::uint32_t> last_chunk_;  // per element: chunk of its last beam
+  std::vector<std::vector<Index>>
+      deferred_;                           // per thread: elements waiting for other threads' chunks
+  std::vector<std::vector<Index>> ready_;  // per thread: gathered after the chunk
+  std::vector<double> beam_virial_;        // per beam d_b · force1 when compute_virial is set
   // Which chunks are evaluated in the current force loop: chunks are handed out in increasing
   // order (next), done[c] is set once chunk c is evaluated, and every chunk below mark is.
   struct ChunkClock {

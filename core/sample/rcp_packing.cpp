@@ -497,7 +497,8 @@ Sample build_random(const SampleSpec& spec) {
     throw UserError(os.str());
   }
   if (count > 2e8) {
-    os << (spec.elements > 0 ? "sample.elements: " : "sample.mean_radius: ") << count << " elements are more than the 2e8 supported";
+    os << (spec.elements > 0 ? "sample.elements: " : "sample.mean_radius: ") << count
+       << " elements are more than the 2e8 supported";
     throw UserError(os.str());
   }
   detail::check_memory_for(count, spec.elements > 0 ? "sample.elements" : "sample.mean_radius");

@@ -1,11 +1,11 @@
 // Sample shapes (DESIGN.md 3.1): a box spanning [0, size], or a cylinder of axis x from
 // x = 0 to length, centred on y = z = 0.
+#include <unistd.h>
+
 #include <cmath>
 #include <numbers>
 #include <sstream>
 #include <string>
-
-#include <unistd.h>
 
 #include "core/sample/cell_grid.hpp"
 #include "core/sample/sample.hpp"
