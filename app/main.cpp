@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -119,7 +120,14 @@ int main(int argc, char** argv) {
     execv("/proc/self/exe", argv);  // returns only on failure: go on with libgomp's defaults
   }
   try {
-    return dispatch(argc, argv);
+    const int code = dispatch(argc, argv);
+    // What was printed must have reached its destination (a full disk, a closed pipe).
+    std::cout.flush();
+    if (!std::cout || std::fflush(stdout) != 0) {
+      std::cerr << "granosim: error: cannot write to standard output\n";
+      return code == 0 ? 2 : code;
+    }
+    return code;
   } catch (const granosim::UserError& e) {
     std::cerr << "granosim: error: " << e.what() << "\n";
     return 2;

@@ -1,5 +1,7 @@
 #include "io/runner.hpp"
 
+#include <algorithm>
+
 #include <omp.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -40,10 +42,12 @@ Sample obtain_sample(const SampleSpec& spec) {
 
 namespace {
 
+// The thread count a parallel region will get: the request (or all cores), within what the
+// environment allows (OMP_THREAD_LIMIT), as reported in the run header and summary.yaml.
 int set_threads(int requested) {
   const int n = requested > 0 ? requested : omp_get_num_procs();
   omp_set_num_threads(n);
-  return n;
+  return std::min(n, omp_get_thread_limit());
 }
 
 std::string out_dir_for(const RunOptions& opt, const std::string& deck_path) {

@@ -259,6 +259,23 @@ TEST_CASE("cli: errors found after validation name the key and say what is wrong
   CHECK_THAT(r.output, Catch::Contains("unknown subcommand 'bogus'"));
 }
 
+TEST_CASE("cli: a failed write to standard output and a thread limit are reported", "[cli]") {
+  const auto full =
+      granosim::test::run_shell("( " + std::string(GRANOSIM_BINARY) + " schema > /dev/full ) ");
+  CHECK(full.code == 2);
+  CHECK_THAT(full.output, Catch::Contains("cannot write to standard output"));
+  // The threads a run gets, not the ones it asked for.
+  const std::string out = scratch("thread_limit");
+  const auto r = granosim::test::run_shell("OMP_THREAD_LIMIT=1 " + std::string(GRANOSIM_BINARY) +
+                                           " run " + kSource +
+                                           "/decks/bar_pull.yaml --quiet --threads 2 --set "
+                                           "stop.max_steps=5 --set output.fields=false --out " +
+                                           out);
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("threads: 1\n"));
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit
