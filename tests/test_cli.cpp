@@ -276,6 +276,32 @@ TEST_CASE("cli: a failed write to standard output and a thread limit are reporte
   CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("threads: 1\n"));
 }
 
+// The Python tools: bad arguments and inputs that are not what a script reads end with one
+// line and a non-zero exit code, never a traceback (scripts/lib/script_cli.py).
+TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback", "[cli]") {
+  if (std::system("/usr/bin/python3 -c 'import h5py, numpy, yaml, matplotlib' 2>/dev/null") != 0) {
+    WARN("python3 modules missing: script checks skipped");
+    return;
+  }
+  const std::string dir = scratch("scripts_bad");
+  fs::create_directories(dir);
+  std::ofstream(dir + "/curves.csv") << "step,force_N\n1,abc\n";
+  std::ofstream(dir + "/not_a_sample.h5") << "plain text\n";
+  const std::string py = "/usr/bin/python3 " + kSource + "/scripts/";
+  for (const std::string& cmd :
+       {py + "validate_table1 --seeds ''", py + "convergence_failure --elements 0",
+        py + "sweep_indentation --velocities a,b", py + "plot_fabric --bins 0 x.csv",
+        py + "packing_profile " + dir + "/not_a_sample.h5",
+        py + "packing_profile " + dir + "/not_a_sample.h5 --voxel 0.001",
+        py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir}) {
+    const auto r = granosim::test::run_shell(cmd);
+    INFO(cmd << "\n" << r.output);
+    CHECK(r.code != 0);
+    CHECK_THAT(r.output, !Catch::Contains("Traceback"));
+  }
+  CHECK(!fs::exists(dir + "/contact_radius.png"));  // nothing drawn from a bad run
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit

@@ -59,8 +59,8 @@ def reference():
 
 def binary(path=None):
     b = path or os.environ.get("GRANOSIM_BIN") or os.path.join(ROOT, "build", "granosim")
-    if not os.access(b, os.X_OK):
-        sys.exit(f"granosim_runs: {b} is not executable: build it first "
+    if not (os.path.isfile(b) and os.access(b, os.X_OK)):
+        sys.exit(f"granosim_runs: {b} is not an executable file: build it first "
                  "(cmake --build build --target granosim)")
     return b
 

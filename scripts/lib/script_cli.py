@@ -1,0 +1,68 @@
+"""Command-line plumbing shared by the Python scripts: list options, the binary check and
+the top-level error handling (a damaged input ends with one line naming it, exit 2)."""
+import argparse
+import os
+import sys
+
+
+def _list(text, kind, positive):
+    items = [v.strip() for v in text.split(",")]
+    if not any(items):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list, found '{text}'")
+    out = []
+    for v in items:
+        if not v:
+            raise argparse.ArgumentTypeError(f"empty item in '{text}'")
+        try:
+            x = kind(v)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'integers' if kind is int else 'numbers'}, found '{v}' in '{text}'")
+        if positive and not x > 0:
+            raise argparse.ArgumentTypeError(f"expected positive values, found '{v}' in '{text}'")
+        out.append(x)
+    return out
+
+
+def ints(text):
+    """argparse type: a non-empty list of integers, "21,22,23"."""
+    return _list(text, int, False)
+
+
+def positive_ints(text):
+    return _list(text, int, True)
+
+
+def floats(text):
+    """argparse type: a non-empty list of numbers, "0.3,1,3"."""
+    return _list(text, float, False)
+
+
+def positive_floats(text):
+    return _list(text, float, True)
+
+
+def executable(path, who):
+    """Exits with a message unless `path` is an executable file."""
+    if not (os.path.isfile(path) and os.access(path, os.X_OK)):
+        sys.exit(f"{who}: {path} is not an executable file: build it first "
+                 "(scripts/build), or give --bin / GRANOSIM_BIN")
+    return path
+
+
+def run_main(main, name):
+    """Runs main(). Anything it did not foresee (a truncated CSV, a damaged HDF5 or YAML file,
+    an output path that cannot be written) ends with one line and exit code 2 instead of a
+    Python traceback; GRANOSIM_TRACEBACK=1 shows the traceback."""
+    try:
+        main()
+    except KeyboardInterrupt:
+        sys.exit(130)
+    except Exception as e:  # noqa: BLE001 (the point: no traceback for bad input)
+        if os.environ.get("GRANOSIM_TRACEBACK"):
+            raise
+        what = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        print(f"{name}: error: {type(e).__name__}{': ' + what if what else ''} "
+              "(an input is missing, damaged or not what this script reads; "
+              "GRANOSIM_TRACEBACK=1 shows where)", file=sys.stderr)
+        sys.exit(2)
