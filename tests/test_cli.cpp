@@ -430,25 +430,24 @@ TEST_CASE("cli: a bad --threads value is refused with a clear message", "[cli]")
 TEST_CASE("cli: a sample larger than this machine's memory is refused before it is built",
           "[cli][sample]") {
   // 1.5e8 elements (under the 2e8 cap) need at least 150 GB; a lattice spacing the same way.
-  {
+  const struct {
+    const char* deck;
+    const char* set;
+    const char* key;
+  } cases[] = {
+      {"packing_cube.yaml", "sample.elements=150000000",
+       "sample.elements: 1.5e+08 elements need at least"},
+      {"bar_pull.yaml", "sample.spacing=0.02 um", "sample.spacing: "},
+  };
+  for (const auto& c : cases) {
     const std::string out = scratch("too_big");
-    const auto r =
-        run_cli("run " + kSource +
-                "/decks/packing_cube.yaml --quiet --set sample.elements=150000000 --out " + out);
+    const auto r = run_cli("run " + kSource + "/decks/" + c.deck + " --quiet --set \"" + c.set +
+                           "\" --out " + out);
     INFO(r.output);
     CHECK(r.code == 2);
-    CHECK_THAT(r.output, Catch::Contains("sample.elements: 1.5e+08 elements need at least"));
+    CHECK_THAT(r.output, Catch::Contains(c.key));
     CHECK_THAT(r.output,
                Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
     CHECK_FALSE(fs::exists(out));
   }
-  const std::string out = scratch("too_big_lattice");
-  const auto r =
-      run_cli("run " + kSource +
-              "/decks/bar_pull.yaml --quiet --set \"sample.spacing=0.02 um\" --out " + out);
-  INFO(r.output);
-  CHECK(r.code == 2);
-  CHECK_THAT(r.output, Catch::Contains("sample.spacing: "));
-  CHECK_THAT(r.output, Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
-  CHECK_FALSE(fs::exists(out));
 }

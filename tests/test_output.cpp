@@ -315,6 +315,13 @@ TEST_CASE("HDF5 fields: large deck text, unwritable directory", "[output]") {
 
 namespace {
 
+// Sphere volume over shape volume: what a sample file's report must say (it is checked).
+double volume_fraction_of(const Sample& s) {
+  double volume = 0.0;
+  for (double ri : s.radius) volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
+  return volume / s.shape.volume();
+}
+
 Sample small_sample() {
   Sample s;
   s.shape.kind = ShapeKind::cylinder;
@@ -330,9 +337,7 @@ Sample small_sample() {
   SampleReport& r = s.report;
   r.elements = 5;
   r.beams = 4;
-  double volume = 0.0;  // the file's report must agree with its radii and shape
-  for (double ri : s.radius) volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
-  r.volume_fraction = volume / s.shape.volume();
+  r.volume_fraction = volume_fraction_of(s);
   r.cardinal_mean = 1.6;
   r.cardinal_min = 1;
   r.cardinal_max = 2;
@@ -457,10 +462,7 @@ TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
   s2.bonds.pop_back();
   s2.report.elements = 4;
   s2.report.beams = 3;
-  s2.report.volume_fraction *= 0.0;
-  for (double ri : s2.radius)
-    s2.report.volume_fraction += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
-  s2.report.volume_fraction /= s2.shape.volume();
+  s2.report.volume_fraction = volume_fraction_of(s2);
   save_sample(path, s2, stress_free_refs(s2, {}), {}, deck, 2);
   CHECK(load_sample(path).size() == 4);
 
