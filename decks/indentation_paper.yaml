@@ -51,6 +51,13 @@ boundary:
     face: -y
     thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
     fix: [y]
+    # The support layer may crack (the default, written out). Its elements carry long
+    # in-plane hull beams that the block's lateral (Poisson) expansion stretches, and from
+    # about 25 mN on they go critical over the whole face; their cracking is what ends this
+    # run at 202 mN. With breakable: false (measured, seed 1): P_f^min unchanged (19 mN, at
+    # the top), no ruin up to 564 mN (47 700 steps, 18 300 critical elements, mostly
+    # diffuse damage), so the cone at P_f^max would be measured in a ruined block.
+    breakable: true
 stop:
   max_steps: 2000000
   max_travel: "4 um"               # safety net: ruin comes first (about 1 um)

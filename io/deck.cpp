@@ -886,9 +886,9 @@ class Reader {
     const Value* v = get(p);
     return v != nullptr ? v->integer : 0;
   }
-  bool flag(const std::string& p) const {
+  bool flag(const std::string& p, bool unset = false) const {
     const Value* v = get(p);
-    return v != nullptr && v->boolean;
+    return v != nullptr ? v->boolean : unset;
   }
   std::string word(const std::string& p) const {
     const Value* v = get(p);
@@ -1121,6 +1121,7 @@ void map_groups(Reader& r, const Store& st, std::vector<GroupSpec>& groups) {
     if (g.has_rotation) g.rotation_axis = direction(r, p + "rotation_axis", Vec3::UnitX());
     g.force = r.vec(p + "force");
     g.release_time = r.num(p + "release_time", kInfinity);
+    g.breakable = r.flag(p + "breakable", true);
 
     auto conflict = [&](bool imposed, const std::array<bool, 3>& fixed, const char* what,
                         const char* fix_key) {

@@ -173,6 +173,12 @@ void write_test(const MechanicalTestStage& test, const std::string& dir, Summary
   summary.set("test.failed", res.failed);
 }
 
+// Elements of boundary groups with breakable: false (failure never starts there).
+std::int64_t unbreakable_count(const Simulation& sim) {
+  return static_cast<std::int64_t>(
+      std::count(sim.unbreakable.begin(), sim.unbreakable.end(), std::uint8_t{1}));
+}
+
 // Failure events (critical_elements.csv, broken_beams.csv; only when a criterion is active)
 // and figures (summary failure.*). Also called after a numerical failure.
 void write_failure(const Simulation& sim, const std::string& dir, Summary& summary) {
@@ -185,6 +191,7 @@ void write_failure(const Simulation& sim, const std::string& dir, Summary& summa
   write_csv_table((fs::path(dir) / "broken_beams.csv").string(), broken_beam_columns(),
                   broken_beam_rows(log));
   summary.set("failure.threshold_Pa", stage->threshold());
+  summary.set("failure.unbreakable_elements", unbreakable_count(sim));
   summary.set("failure.critical_elements", static_cast<std::int64_t>(log.critical.size()));
   summary.set("failure.broken_beams", static_cast<std::int64_t>(log.broken.size()));
   summary.set("failure.first_break_step", log.first_break_step());
@@ -230,6 +237,11 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
       "%lld steps max, %d threads, output in %s\n",
       sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
       sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads, dir.c_str());
+  if (sim.find_stage<FailureStage>() && unbreakable_count(sim) > 0)
+    std::printf(
+        "failure: %lld elements of boundary groups with breakable: false are never "
+        "critical\n",
+        static_cast<long long>(unbreakable_count(sim)));
   std::fflush(stdout);
 
   std::vector<double> row(columns.size());

@@ -142,6 +142,11 @@ const KeyDecl kKeys[] = {
      "external force spread evenly over the group"},
     {"boundary[].release_time", K::number, D::time, "(none)", "[0, inf]",
      "time after which the group is free (not set: never)"},
+    {"boundary[].breakable", K::boolean, D::none, "true", "",
+     "false: the failure criterion never starts at the group's elements (never critical; "
+     "rankine: no beam between two of them breaks), for the whole run; cracks from outside "
+     "still break the beams that reach them. For a support layer that stands for material "
+     "beyond the model"},
     // indenter (DESIGN.md 3.5)
     {"indenter.enabled", K::boolean, D::none, "false", "", "use the spherical indenter"},
     {"indenter.radius", K::number, D::length, "10e-6", "(0, inf)", "indenter radius"},

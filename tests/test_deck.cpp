@@ -238,6 +238,7 @@ TEST_CASE("good deck: units, includes, groups map to RunConfig", "[deck]") {
   CHECK_FALSE(bottom.has_velocity);
   CHECK_FALSE(bottom.has_rotation);
   CHECK(bottom.release_time == kInfinity);
+  CHECK_FALSE(bottom.breakable);
   const GroupSpec& top = c.groups[1];
   CHECK(top.region.kind == RegionKind::box);
   CHECK(top.region.min == Vec3(0, 9e-6, 0));
@@ -246,6 +247,7 @@ TEST_CASE("good deck: units, includes, groups map to RunConfig", "[deck]") {
   CHECK(top.velocity == Vec3(0, -0.3, 0));
   CHECK(top.fix_rotation == std::array<bool, 3>{true, true, true});
   CHECK(top.release_time == 2e-9);
+  CHECK(top.breakable);  // the default
   const GroupSpec& spin = c.groups[2];
   CHECK(spin.region.kind == RegionKind::cylinder);
   CHECK(spin.region.axis == Vec3::UnitX());  // normalised

@@ -253,6 +253,65 @@ TEST_CASE("failure: a lattice threshold at the largest mean stress breaks exactl
   CHECK(sim.find_stage<FailureStage>()->log().critical.size() == expected);
 }
 
+// ---- (c') groups with breakable: false -------------------------------------------------
+
+// A chain of four elements along x stretched uniformly: every element is above the
+// threshold. Group "held" (elements 0 and 1, by a box) has breakable: false.
+TEST_CASE(
+    "failure: a group with breakable false is never critical but loses its beams to "
+    "critical neighbours",
+    "[failure]") {
+  const double a = 2e-6, eps = 1e-3;
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0), Vec3(2 * a, 0, 0), Vec3(3 * a, 0, 0)},
+                               {0.5 * a, 0.5 * a, 0.5 * a, 0.5 * a}, {{0, 1}, {1, 2}, {2, 3}});
+  s.report.volume_fraction = 0.6;
+  GroupSpec held;
+  held.name = "held";
+  held.region.kind = RegionKind::box;
+  held.region.min = Vec3(-a, -a, -a);
+  held.region.max = Vec3(1.5 * a, a, a);  // elements 0 and 1
+  auto stretched = [&](const RunConfig& c) {
+    Simulation sim = failure_sim(s, c);
+    for (auto& x : sim.el.position) x.x() *= 1.0 + eps;
+    return sim;
+  };
+  for (const bool breakable : {true, false}) {
+    held.breakable = breakable;
+    INFO("breakable " << breakable);
+    {                                   // hydrostatic
+      RunConfig c = hydro_config(1.0);  // far below every element's mean stress
+      c.groups = {held};
+      Simulation sim = stretched(c);
+      CHECK(sim.unbreakable == std::vector<std::uint8_t>{!breakable, !breakable, 0, 0});
+      sim.compute_forces();
+      for (double m : sim.mean_stress) CHECK(m > 1.0);  // all above the threshold
+      if (breakable) {
+        CHECK(sim.critical_step == std::vector<std::int64_t>{0, 0, 0, 0});
+        CHECK(sim.beams.intact == std::vector<std::uint8_t>{0, 0, 0});
+      } else {
+        // 0 and 1 are held; 2 and 3 are critical and break beams 1-2 and 2-3; beam 0-1
+        // (both ends held) stays.
+        CHECK(sim.critical_step == std::vector<std::int64_t>{-1, -1, 0, 0});
+        CHECK(sim.beams.intact == std::vector<std::uint8_t>{1, 0, 0});
+        CHECK(sim.find_stage<FailureStage>()->log().critical.size() == 2);
+      }
+    }
+    {  // rankine
+      RunConfig c = basic_config();
+      c.failure.criterion = CriterionKind::rankine;
+      c.failure.rankine_threshold = 1.0;
+      c.groups = {held};
+      Simulation sim = stretched(c);
+      sim.compute_forces();
+      // Beam 0-1 has both ends held; beam 1-2 only one: it breaks.
+      if (breakable)
+        CHECK(sim.beams.intact == std::vector<std::uint8_t>{0, 0, 0});
+      else
+        CHECK(sim.beams.intact == std::vector<std::uint8_t>{1, 0, 0});
+    }
+  }
+}
+
 // ---- (d) order independence --------------------------------------------------------------
 
 TEST_CASE("failure: permuting elements and beams gives the same critical set", "[failure]") {

@@ -93,6 +93,7 @@ Simulation::Simulation(Elements elements, Beams beams_in, const RunConfig& cfg)
   build_gather_plan();
   mean_stress.assign(el.size(), 0.0);
   critical_step.assign(el.size(), -1);
+  unbreakable.assign(el.size(), 0);
   broken_step.assign(beams.size(), -1);
   // Runaway threshold: 0.2 × the bar wave speed √(E_μ/ρ) of the beams (no physical element
   // of a quasi-static or indentation run comes near it), unless the deck gives one.

@@ -80,6 +80,9 @@ class Simulation {
   std::vector<double> mean_stress;          // Pa, tr(σ_i)/3 per element (hydrostatic)
   std::vector<std::int64_t> critical_step;  // step at which element became critical, −1
   std::vector<std::int64_t> broken_step;    // per beam: step at which it broke, −1
+  // Per element: 1 = failure never starts here (a boundary group with breakable: false):
+  // never critical, and a beam with both ends marked never breaks by a beam criterion.
+  std::vector<std::uint8_t> unbreakable;
   // Σ_j r_ij · f_ij over the intact beams of each element (N·m), summed by the force loop's
   // gather in incidence order when compute_virial is set (the hydrostatic criterion sets it;
   // the same operations and order as detail::virial_trace, so the same bits).

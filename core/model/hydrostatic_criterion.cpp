@@ -24,6 +24,7 @@ void HydrostaticCriterion::after_forces(Simulation& sim) {
   GRANOSIM_CHECK(sim.compute_virial && sim.virial.size() == sim.el.size(),
                  "hydrostatic criterion: the force loop did not sum the virial");
   const std::vector<std::int64_t>& crit = sim.critical_step;
+  const std::vector<std::uint8_t>& keep = sim.unbreakable;
 
   // 1. Mean stress of every element on this step's state (eq. 2, trace only: tr sym(r⊗f) =
   //    r·f). Nothing breaks in this pass, so the element order does not matter.
@@ -34,15 +35,17 @@ void HydrostaticCriterion::after_forces(Simulation& sim) {
     const double s =
         sim.virial[u] * detail::inverse_six_volume(mass[u], radius[u], rho, vol);
     ms[u] = s;
-    if (s >= thr && crit[u] < 0) found = 1;
+    if (s >= thr && crit[u] < 0 && !keep[u]) found = 1;
   }
   if (!found) return;
 
   // 2. Break (eq. 4): new critical elements in increasing index, each with all its intact
   //    beams. A beam between two new critical elements is broken (and recorded) once.
+  //    Elements of groups with breakable: false are never critical (their mean stress is
+  //    still computed and written), but lose the beams of critical neighbours.
   const std::size_t first_new = log_.broken.size();
   for (std::size_t u = 0; u < sim.el.size(); ++u) {
-    if (!(ms[u] >= thr) || sim.critical_step[u] >= 0) continue;
+    if (!(ms[u] >= thr) || sim.critical_step[u] >= 0 || keep[u]) continue;
     sim.critical_step[u] = sim.step;
     log_.critical.push_back(
         {sim.step, sim.time, sim.el.id[u], static_cast<Index>(u), sim.el.position[u], ms[u]});

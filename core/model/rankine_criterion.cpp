@@ -43,6 +43,7 @@ void RankineCriterion::after_forces(Simulation& sim) {
   GRANOSIM_CHECK(equivalent_.size() == sim.beams.size(), "rankine stage sized for other beams");
   const auto& bm = sim.beams;
   const auto& x = sim.el.position;
+  const auto& keep = sim.unbreakable;
   const double thr = threshold_;
   // 1. σ_eq of every intact beam from the loads of this step (same state as the forces).
   int found = 0;
@@ -60,7 +61,10 @@ void RankineCriterion::after_forces(Simulation& sim) {
     const RankineStress s = rankine_stress(
         internal_loads(nrm, ld.force1, ld.torque1, ld.torque2), bm.ref[u].radius);
     equivalent_[u] = s.equivalent;
-    if (s.equivalent >= thr) {
+    // Both ends in groups with breakable: false: failure does not start there.
+    const bool held =
+        keep[static_cast<std::size_t>(bm.first[u])] && keep[static_cast<std::size_t>(bm.second[u])];
+    if (s.equivalent >= thr && !held) {
       breaks_[u] = static_cast<std::uint8_t>(1 + static_cast<int>(s.mode));
       found = 1;
     }

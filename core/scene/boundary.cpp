@@ -56,7 +56,10 @@ BoundaryStage::BoundaryStage(Simulation& sim, const std::vector<GroupSpec>& spec
                       "'): its region selects no element of this sample (check region, face, "
                       "thickness, min/max)");
     }
-    for (Index i : g.members) g.centroid0 += sim.el.position[static_cast<std::size_t>(i)];
+    for (Index i : g.members) {
+      g.centroid0 += sim.el.position[static_cast<std::size_t>(i)];
+      if (!s.breakable) sim.unbreakable[static_cast<std::size_t>(i)] = 1;
+    }
     g.centroid0 /= static_cast<double>(g.members.size());
     groups_.push_back(std::move(g));
   }

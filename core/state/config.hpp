@@ -117,6 +117,10 @@ struct GroupSpec {
   double angular_rate = 0.0;           // rad/s about rotation_axis
   Vec3 force = Vec3::Zero();           // N, external force spread evenly on the group
   double release_time = kInfinity;     // s, after this the group is free (no BC, no force)
+  // false: failure never starts in the group (DESIGN.md 3.4): its elements are never
+  // critical, and no beam with both ends in such groups breaks by a beam criterion. A beam
+  // that reaches the group from a critical element outside still breaks. For the whole run.
+  bool breakable = true;
 };
 
 // ---- indenter (DESIGN.md 3.5) -------------------------------------------------------------

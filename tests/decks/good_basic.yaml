@@ -20,6 +20,7 @@ boundary:
     face: -y
     thickness: 1 um
     fix: [y]
+    breakable: false
   - name: top
     region: box
     min: [0, 9 um, 0]
