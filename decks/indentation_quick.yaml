@@ -57,10 +57,10 @@ boundary:
     thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
     fix: [y]
     # The support layer may crack (the default, written out). Here its elements are the
-    # first critical ones (P_f^min 11.7 mN; the first at the top face comes at 22.7 mN), and
-    # its cracking ends the run at 145 mN. With breakable: false (measured): P_f^min 22.7 mN,
-    # ruin at 512 mN after 50 167 steps (157 s), the block split by a median crack and
-    # diffuse damage (cone at P_f^max 36.0 deg, 9.2 um, 12.4 um). See indentation_paper.
+    # first critical ones (at 11.7 mN; P_f^min counts the cone region, the upper half, only:
+    # 22.7 mN), and its cracking ends the run at 145 mN. With breakable: false (measured):
+    # the same P_f^min, ruin at 512 mN after 50 167 steps (157 s), the block split by a
+    # median crack and diffuse damage (cone at P_f^max 36.0 deg, 9.2 um, 12.4 um).
     breakable: true
 stop:
   max_steps: 2000000

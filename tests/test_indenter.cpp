@@ -167,18 +167,28 @@ TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter
   CHECK_FALSE(ind.wants_stop(sim, reason));
   CHECK_FALSE(ind.cracked());
   const double p02 = ind.measures().force;
-  // An element becomes critical on this step: cracking starts at this load.
+  // A bottom-face element (0, 0, 3a) becomes critical: below the cone region (the upper
+  // half, y >= 2a here), so the cone has not started.
   sim.step = 10;
   indent_to(sim, 0.3 * a);
+  CHECK(ind.cone_floor_y() == Approx(2.0 * a));
   sim.critical_step[3] = sim.step;
   CHECK_FALSE(ind.wants_stop(sim, reason));
+  CHECK_FALSE(ind.cracked());
+  CHECK(ind.cone_critical_count(sim) == 0);
+  // A top-face element (2a, 4a, 2a) becomes critical on the next step: cracking starts here.
+  sim.step = 11;
+  indent_to(sim, 0.3 * a);
+  sim.critical_step[72] = sim.step;
+  CHECK_FALSE(ind.wants_stop(sim, reason));
   REQUIRE(ind.cracked());
-  CHECK(ind.crack_start().step == 10);
+  CHECK(ind.cone_critical_count(sim) == 1);
+  CHECK(ind.crack_start().step == 11);
   CHECK(ind.crack_start().force == Approx(ind.measures().force));
   const double p03 = ind.measures().force;
   CHECK(ind.peak().force == Approx(p03));
   // Unloading (the indenter taken back) below half the peak: ruin.
-  sim.step = 11;
+  sim.step = 12;
   indent_to(sim, 0.05 * a);
   CHECK(ind.measures().force < 0.5 * p03);
   CHECK(ind.wants_stop(sim, reason));
@@ -186,7 +196,7 @@ TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter
   CHECK(ind.peak_after_crack().force == Approx(p03));
   CHECK(p02 < p03);
   // Travel limit.
-  sim.step = 12;
+  sim.step = 13;
   indent_to(sim, 0.41 * a);
   reason.clear();
   CHECK(ind.wants_stop(sim, reason));
@@ -200,14 +210,15 @@ TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter
     return 0.0;
   };
   CHECK(fig("critical_load_start_N") == Approx(p03));
-  CHECK(fig("critical_load_start_step") == 10);
+  CHECK(fig("critical_load_start_step") == 11);
   // The load rose again after the ruin check (travel 0.41a): P_f^max is that larger load.
   const double p041 = ind.measures().force;
   CHECK(p041 > p03);
   CHECK(fig("critical_load_end_N") == Approx(p041));
-  CHECK(fig("critical_load_end_step") == 12);
+  CHECK(fig("critical_load_end_step") == 13);
   CHECK(fig("peak_force_N") == Approx(p041));
-  CHECK(fig("cone_at_end.critical_elements") == 1);
+  CHECK(fig("cone_at_end.critical_elements") == 2);
+  CHECK(fig("cone_at_end.upper_half") == 1);
   CHECK(std::isnan(fig("cone_at_end.angle_deg")));
 }
 

@@ -232,7 +232,7 @@ void IndentationLog::record(const Simulation& sim) {
   curve_.over.push_back(m.contact_radius_over);
   curve_.under.push_back(m.contact_radius_under);
   curve_.hertz.push_back(m.hertz_radius);
-  curve_.critical.push_back(static_cast<double>(critical_element_count(sim)));
+  curve_.critical.push_back(static_cast<double>(st->cone_critical_count(sim)));
 }
 
 std::vector<IndentationFigure> indentation_figures(const Simulation& sim,
@@ -278,15 +278,13 @@ std::vector<IndentationFigure> indentation_figures(const Simulation& sim,
   f.push_back({"top_y_m", st->top_y(), false});
   f.push_back({"critical_load_end_contact_radius_m",
                end.reached ? end.contact_radius_over : kNaN, false});
-  // The cone is fitted in the upper half of the sample only: under a block of finite
-  // thickness H on its support the bottom face cracks too (plate bending, stress ~ P/H²),
-  // late in the cone zone, and those elements (a quarter of the critical ones at P_f^max in
-  // a 14 um block) are a second crack system, not outliers of the flank: they break the
-  // robust fit of whole sectors. The paper's cone reaches l sin a ≈ 4 um below a 20 um block.
-  double bottom_y = kInfinity;
-  for (std::size_t i = 0; i < sim.el.size(); ++i)
-    bottom_y = std::min(bottom_y, sim.position0[i].y() - sim.el.radius[i]);
-  const double fit_floor_y = 0.5 * (st->top_y() + bottom_y);
+  // The cone is fitted in the upper half of the sample only (the cone region of the
+  // stage, which also starts P_f^min): a block on its support cracks at the bottom face too
+  // (the support layer's in-plane hull beams, stretched by the block's lateral expansion;
+  // see decks/indentation_paper.yaml), and those elements are a second crack system, not
+  // outliers of the flank: they break the robust fit of whole sectors. The paper's cone
+  // reaches l sin a ≈ 4 um below a 20 um block.
+  const double fit_floor_y = st->cone_floor_y();
   const auto cone_at = [&](const std::string& name, std::int64_t last_step) {
     std::vector<Vec3> pts;
     std::size_t critical = 0;

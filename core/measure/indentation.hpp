@@ -36,7 +36,8 @@ ContactRadiusAgreement contact_radius_agreement(const std::vector<double>& conta
 // ---- (b) critical loads (paper section 6.5, Fig. 15) --------------------------------------
 // Rule. The paper's three zones are: loading (no critical element), cone (the critical count
 // grows slowly while the load keeps rising) and ruin (the count grows fast and the load falls
-// to zero). Hence:
+// to zero). Hence, with `critical` the critical count of the cone region (the upper half of
+// the sample: critical elements at the supported bottom face are not the cone's start):
 //   P_f^min = the load on the first row with critical > 0;
 //   P_f^max = the largest load on a row at or after that one: the load where the rise of the
 //             cone zone ends and the ruin zone's fall begins (ties: the earliest row).
@@ -86,7 +87,9 @@ ConeGeometry measure_cone(const std::vector<Vec3>& points, Vec3 axis_point, doub
                           double contact_radius, double element_radius, int sectors);
 
 // ---- run bookkeeping ----------------------------------------------------------------------
-// Columns of the `indenter` observer recorded at every output row, plus the critical count.
+// Columns of the `indenter` observer recorded at every output row, plus the critical count
+// of the cone region (IndenterStage::cone_critical_count: the upper half of the sample; the
+// curves.csv column critical_elements counts every element).
 struct IndentationCurve {
   std::vector<double> step, travel, force, contacts, over, under, hertz, critical;
 };

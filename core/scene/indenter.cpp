@@ -37,6 +37,7 @@ IndenterStage::IndenterStage(Simulation& sim, const IndenterSpec& spec)
   // slow indenter (it moves v dt per step) and costs a few extra candidates only.
   margin_ = 2.0 * max_radius_;
   top_y_ = bb.upper.y();
+  cone_floor_y_ = 0.5 * (bb.upper.y() + bb.lower.y());
   const Vec3 mid = 0.5 * (bb.lower + bb.upper);
   start_ = Vec3(mid.x(), top_y_ + spec_.radius + spec_.gap, mid.z());
   centre_ = start_ - spec_.velocity * sim.time * Vec3::UnitY();
@@ -116,16 +117,40 @@ void IndenterStage::sync(const Simulation& sim) {
   if (measured_step_ < 0 || crack_checked_step_ == measured_step_) return;
   crack_checked_step_ = measured_step_;
   if (!crack_start_.reached) {
-    const auto& cs = sim.critical_step;
-    bool any = std::any_of(cs.begin(), cs.end(), [](std::int64_t s) { return s >= 0; });
-    const auto& intact = sim.beams.intact;
-    if (!any && !intact.empty()) any = std::memchr(intact.data(), 0, intact.size()) != nullptr;
-    if (!any) return;
+    if (!cone_failure(sim)) return;
     crack_start_ = event_now();
     peak_after_crack_ = crack_start_;
   } else if (m_.force > peak_after_crack_.force) {
     peak_after_crack_ = event_now();
   }
+}
+
+bool IndenterStage::cone_failure(const Simulation& sim) const {
+  const auto& cs = sim.critical_step;
+  const auto& y0 = sim.position0;
+  bool any_critical = false;
+  for (std::size_t i = 0; i < cs.size(); ++i) {
+    if (cs[i] < 0) continue;
+    if (y0[i].y() >= cone_floor_y_) return true;
+    any_critical = true;
+  }
+  if (any_critical) return false;  // criterion with critical elements: none in the region
+  const auto& intact = sim.beams.intact;
+  if (intact.empty() || std::memchr(intact.data(), 0, intact.size()) == nullptr) return false;
+  for (std::size_t b = 0; b < intact.size(); ++b) {
+    if (intact[b]) continue;
+    if (y0[static_cast<std::size_t>(sim.beams.first[b])].y() >= cone_floor_y_ &&
+        y0[static_cast<std::size_t>(sim.beams.second[b])].y() >= cone_floor_y_)
+      return true;
+  }
+  return false;
+}
+
+std::int64_t IndenterStage::cone_critical_count(const Simulation& sim) const {
+  std::int64_t n = 0;
+  for (std::size_t i = 0; i < sim.critical_step.size(); ++i)
+    n += sim.critical_step[i] >= 0 && sim.position0[i].y() >= cone_floor_y_;
+  return n;
 }
 
 double IndenterStage::progress(const Simulation& sim) const {

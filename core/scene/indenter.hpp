@@ -45,8 +45,8 @@ class IndenterStage : public Stage {
   std::string name() const override { return "indenter"; }
   void prescribe(Simulation& sim) override;   // centre = start − v t ŷ
   void add_forces(Simulation& sim) override;  // Hertz force on every contacting element
-  // Stops at stop.max_travel, or on ruin: stop.ruin_fraction > 0, cracking started (a
-  // critical element or a broken beam) and P < ruin_fraction × peak P.
+  // Stops at stop.max_travel, or on ruin: stop.ruin_fraction > 0, the cone started to crack
+  // (cone_failure) and P < ruin_fraction × peak P.
   bool wants_stop(const Simulation& sim, std::string& reason) override;
   // Travel / stop.max_travel (a run that ends on ruin stops before 1).
   double progress(const Simulation& sim) const override;
@@ -55,6 +55,10 @@ class IndenterStage : public Stage {
   const Vec3& centre() const { return centre_; }
   const Vec3& start() const { return start_; }
   double top_y() const { return top_y_; }               // m, top face at t = 0
+  // m, half way between the top and bottom faces at t = 0. The cone region is the upper
+  // half: elements whose initial centre lies at or above it (DESIGN.md 3.5; a block on its
+  // support also cracks at the bottom face, a second crack system that is not the cone).
+  double cone_floor_y() const { return cone_floor_y_; }
   double effective_modulus() const { return e_star_; }  // Pa, indenter–material E*
   double margin() const { return margin_; }             // m, neighbour-list skin
   const IndenterMeasures& measures() const { return m_; }
@@ -62,13 +66,20 @@ class IndenterStage : public Stage {
   std::int64_t rebuilds() const { return rebuilds_; }
 
   // Largest load so far, and the loads of the paper's zones (section 6.5), evaluated every
-  // step: P_f^min = load on the step where cracking starts; P_f^max = the largest load at or
-  // after that step (see core/measure/indentation.hpp for the rule).
+  // step: P_f^min = load on the step where the cone starts to crack (the first failure in
+  // the cone region, see cone_failure); P_f^max = the largest load at or after that step
+  // (see core/measure/indentation.hpp for the rule).
   const IndenterEvent& peak() const { return peak_; }
   const IndenterEvent& crack_start() const { return crack_start_; }
   const IndenterEvent& peak_after_crack() const { return peak_after_crack_; }
-  // True once any element is critical or any beam broken.
+  // True once the cone region has failed somewhere (cone_failure).
   bool cracked() const { return crack_start_.reached; }
+  // Failure in the cone region on the current state: a critical element there (hydrostatic:
+  // cracking starts at elements), or, without critical elements (rankine), a broken beam
+  // with both ends there.
+  bool cone_failure(const Simulation& sim) const;
+  // Critical elements in the cone region now.
+  std::int64_t cone_critical_count(const Simulation& sim) const;
   // Bring the crack bookkeeping (crack_start, peak_after_crack) up to the latest force
   // evaluation, whose failure flags are then final. Called by prescribe and wants_stop;
   // call it once more after a run so that the last step counts too. Idempotent.
@@ -86,6 +97,7 @@ class IndenterStage : public Stage {
   double max_radius_ = 0.0;
   double margin_ = 0.0;
   double top_y_ = 0.0;
+  double cone_floor_y_ = 0.0;
   Vec3 start_ = Vec3::Zero();
   Vec3 centre_ = Vec3::Zero();
   // Neighbour list: elements within R + r_j + margin of the centre at the last rebuild, in
