@@ -12,15 +12,16 @@
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
 # Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 576 steps to ruin, 34 s on
-# 2 threads. scripts/sweep_indentation --velocities 1,3,10 --alphas 0.3,0.7 on this deck
-# (with the binary before the orientation renormalisation by a Newton step, equal but for
-# round-off): P_f^min does not depend on the speed (11.6, 11.7, 12.4 mN
-# at 1, 3 and 10 m/s), the cone angle moves by 3-4 deg (36.6, 33.7, 32.9 deg), but P_f^max
-# grows with it: 136.0 mN at 1 m/s, 144.6 at 3 (+6 %), 191.3 at 10 (+41 %).
-# 3 m/s is the fastest speed that keeps P_f within 10 % of the slow run (2.2 times faster).
+# 2 threads. scripts/sweep_indentation --velocities 1,3,10 --alphas 0.3,0.7 --jobs 2 on this
+# deck (1 thread per run): P_f^min does not depend on the speed (22.7, 22.7, 22.2 mN at 1, 3
+# and 10 m/s), P_f^max grows with it (135.4, 144.9 (+7 %), 190.8 mN (+41 %)) and the cone
+# angle falls (38.4, 33.2, 30.5 deg). 3 m/s keeps P_f within 10 % of the 1 m/s run, 2.4 times
+# faster, but moves the angle by 5 deg, more than the sweep's 3 deg tolerance; the angle of
+# one run also moves by about 2 deg with round-off-level changes (36.6 deg at 1 m/s with the
+# binary before the orientation renormalisation by a Newton step).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
-# Sweep: alpha 0.3 / 0.5 / 0.7 give P_f^max 139.3 / 144.6 / 156.8 mN, with P_f^min
-# (11.6-11.7 mN) unchanged and the cone angle within 3 deg (31.0-33.7 deg).
+# Sweep: alpha 0.3 / 0.5 / 0.7 give P_f^max 139.2 / 144.9 / 158.2 mN, with P_f^min
+# (22.7 mN) unchanged and the cone angle within 3 deg (31.1-33.2 deg).
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
