@@ -7,8 +7,8 @@
 # the surface on a ring around the contact and grows down and out as a cone; the block is
 # too narrow for the paper's whole cone (its flank reaches the sides), so the paper's
 # figures come from decks/indentation_paper.yaml. 14 um rather than 10 um of thickness:
-# under a 10 um block the bottom face cracks (plate bending on the support, stress ~ P/H^2)
-# while the cone is still growing.
+# under a 10 um block the bottom face cracks while the cone is still growing (the support
+# layer: see boundary below; the block's lateral expansion grows with the load over H).
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
 # Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 576 steps to ruin, 34 s on
