@@ -12,8 +12,9 @@
 # Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
 # 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 774 steps to
 # ruin; P_f^min 19 mN, P_f^max 202 mN; cone at P_f^max 27 +- 13 deg (sector mean),
-# length 17.5 um, surface diameter 15.0 um; 24.5 ns per bond-step on 2 threads,
-# 367 s in all (6.1 min, sample build included) on 2 idle cores. (The binary before the
+# length 17.5 um, surface diameter 15.0 um; 22.1 ns per bond-step on 2 threads,
+# 332 s in all (5.5 min, sample build included) on 2 idle cores (367 s in an earlier,
+# slower period of this machine). (The binary before the
 # last integrator change, equal but for round-off: 25 220 steps, 203 mN, 25 deg, 16.7 um,
 # 14.0 um, 460 s.)
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
