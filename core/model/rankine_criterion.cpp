@@ -62,9 +62,8 @@ void RankineCriterion::after_forces(Simulation& sim) {
         internal_loads(nrm, ld.force1, ld.torque1, ld.torque2), bm.ref[u].radius);
     equivalent_[u] = s.equivalent;
     // Both ends in groups with breakable: false: failure does not start there.
-    const bool held =
-        keep[static_cast<std::size_t>(bm.first[u])] && keep[static_cast<std::size_t>(bm.second[u])];
-    if (s.equivalent >= thr && !held) {
+    if (s.equivalent >= thr && !(keep[static_cast<std::size_t>(bm.first[u])] &&
+                                 keep[static_cast<std::size_t>(bm.second[u])])) {
       breaks_[u] = static_cast<std::uint8_t>(1 + static_cast<int>(s.mode));
       found = 1;
     }

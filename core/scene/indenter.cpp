@@ -127,11 +127,10 @@ void IndenterStage::sync(const Simulation& sim) {
 
 bool IndenterStage::cone_failure(const Simulation& sim) const {
   const auto& cs = sim.critical_step;
-  const auto& y0 = sim.position0;
   bool any_critical = false;
   for (std::size_t i = 0; i < cs.size(); ++i) {
     if (cs[i] < 0) continue;
-    if (y0[i].y() >= cone_floor_y_) return true;
+    if (in_cone(sim, i)) return true;
     any_critical = true;
   }
   if (any_critical) return false;  // criterion with critical elements: none in the region
@@ -139,8 +138,8 @@ bool IndenterStage::cone_failure(const Simulation& sim) const {
   if (intact.empty() || std::memchr(intact.data(), 0, intact.size()) == nullptr) return false;
   for (std::size_t b = 0; b < intact.size(); ++b) {
     if (intact[b]) continue;
-    if (y0[static_cast<std::size_t>(sim.beams.first[b])].y() >= cone_floor_y_ &&
-        y0[static_cast<std::size_t>(sim.beams.second[b])].y() >= cone_floor_y_)
+    if (in_cone(sim, static_cast<std::size_t>(sim.beams.first[b])) &&
+        in_cone(sim, static_cast<std::size_t>(sim.beams.second[b])))
       return true;
   }
   return false;
@@ -149,7 +148,7 @@ bool IndenterStage::cone_failure(const Simulation& sim) const {
 std::int64_t IndenterStage::cone_critical_count(const Simulation& sim) const {
   std::int64_t n = 0;
   for (std::size_t i = 0; i < sim.critical_step.size(); ++i)
-    n += sim.critical_step[i] >= 0 && sim.position0[i].y() >= cone_floor_y_;
+    n += sim.critical_step[i] >= 0 && in_cone(sim, i);
   return n;
 }
 

@@ -89,6 +89,10 @@ class IndenterStage : public Stage {
   void rebuild(const Simulation& sim);
   bool needs_rebuild(const Simulation& sim) const;
   IndenterEvent event_now() const;
+  // Element i belongs to the cone region (initial centre at or above cone_floor_y).
+  bool in_cone(const Simulation& sim, std::size_t i) const {
+    return sim.position0[i].y() >= cone_floor_y_;
+  }
 
   IndenterSpec spec_;
   double material_young_ = 0.0;
