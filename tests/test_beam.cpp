@@ -2,6 +2,7 @@
 // for random orientations of the pair and of the element frames.
 #include <catch2/catch.hpp>
 
+#include <cstdint>
 #include <random>
 
 #include "core/model/beam_batch.hpp"
@@ -238,7 +239,7 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
         el.orientation[i] =
             (Quat(Eigen::AngleAxisd(rot * u(g), random_unit(g))) * el.orientation[i]).normalized();
       }
-      std::vector<ElementPose> pose(n);
+      HugeVector<ElementPose> pose(n);
       batch.poses(el, pose);
       batch.evaluate_blocks(0, batch.block_count(), pose, bm, mat);
       for (std::size_t b = 0; b < m; ++b) {
@@ -264,4 +265,30 @@ TEST_CASE("beam: batch evaluation equals the reference beam law", "[beam]") {
       }
     }
   }
+}
+
+// The huge-page arrays of the force loop (core/state/huge_pages.hpp) behave as std::vector:
+// below and above the 2 MiB threshold, for an over-aligned element type, through growth,
+// copy and release (the sanitizer build checks the allocate/free pairing).
+TEST_CASE("state: huge-page vectors hold, align and copy like std::vector", "[state]") {
+  struct alignas(64) Wide {
+    double v[8];
+  };
+  for (const std::size_t n : {std::size_t{10}, std::size_t{1} << 19}) {  // 80 B .. 32 MiB
+    HugeVector<Wide> a(n);
+    REQUIRE(a.size() == n);
+    CHECK(reinterpret_cast<std::uintptr_t>(a.data()) % alignof(Wide) == 0);
+    CHECK(a.front().v[0] == 0.0);  // value-initialised
+    CHECK(a.back().v[7] == 0.0);
+    for (std::size_t i = 0; i < n; ++i) a[i].v[i % 8] = static_cast<double>(i);
+    const HugeVector<Wide> b = a;
+    CHECK(b[n - 1].v[(n - 1) % 8] == static_cast<double>(n - 1));
+    a.resize(2 * n);  // grows into a new block, the values moved
+    CHECK(a[n - 1].v[(n - 1) % 8] == static_cast<double>(n - 1));
+    CHECK(a[2 * n - 1].v[0] == 0.0);
+  }
+  HugeVector<double> big((std::size_t{3} << 20) / sizeof(double), 1.5);  // 3 MiB
+  double sum = 0.0;
+  for (const double x : big) sum += x;
+  CHECK(sum == 1.5 * static_cast<double>(big.size()));
 }

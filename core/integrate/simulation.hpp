@@ -128,7 +128,7 @@ class Simulation {
   void kick_drift(double half_dt);  // kick(half_dt), then the drift over dt
   void kick_one(std::size_t i, double h, bool local, double alpha);
   void drift_one(std::size_t i, double extra);
-  std::vector<ElementPose> pose_;  // per element, refreshed before the beam loop
+  HugeVector<ElementPose> pose_;   // per element, refreshed before the beam loop
   BeamBatch batch_;                // beam reference data packed for the vector force loop
   // Force loop schedule (DESIGN.md 3.3, "forces"): the beams are evaluated in chunks of
   // kChunkBlocks blocks, handed out in increasing order to whichever thread is free, and each
@@ -145,7 +145,7 @@ class Simulation {
   std::vector<std::vector<Index>>
       deferred_;                           // per thread: elements waiting for other threads' chunks
   std::vector<std::vector<Index>> ready_;  // per thread: gathered after the chunk
-  std::vector<double> beam_virial_;        // per beam d_b · force1 when compute_virial is set
+  HugeVector<double> beam_virial_;         // per beam d_b · force1 when compute_virial is set
   // Which chunks are evaluated in the current force loop: chunks are handed out in increasing
   // order (next), done[c] is set once chunk c is evaluated, and every chunk below mark is.
   struct ChunkClock {

@@ -336,7 +336,7 @@ BeamBatch::BeamBatch(const Beams& beams, const std::vector<Quat>& orientation,
   }
 }
 
-void BeamBatch::poses(const Elements& el, std::vector<ElementPose>& pose) const {
+void BeamBatch::poses(const Elements& el, HugeVector<ElementPose>& pose) const {
   const auto n = static_cast<std::int64_t>(el.size());
   if (inverse0_.empty()) {
 #pragma omp for schedule(dynamic, 2048)
@@ -353,9 +353,8 @@ void BeamBatch::poses(const Elements& el, std::vector<ElementPose>& pose) const 
   }
 }
 
-void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1,
-                                const std::vector<ElementPose>& pose, Beams& beams,
-                                const BeamMaterial& mat, double* virial) const {
+void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1, const HugeVector<ElementPose>& pose,
+                                Beams& beams, const BeamMaterial& mat, double* virial) const {
   if (k0 >= k1) return;
   GRANOSIM_CHECK(
       mat.young_modulus == material_.young_modulus && mat.shear_modulus == material_.shear_modulus,

@@ -58,17 +58,17 @@ class BeamBatch {
 
   // Pose of every element for evaluate_blocks(): position and R_k R_k0ᵀ. Work-shared: call inside
   // an OpenMP parallel region.
-  void poses(const Elements& el, std::vector<ElementPose>& pose) const;
+  void poses(const Elements& el, HugeVector<ElementPose>& pose) const;
 
   // Loads of the beams of blocks [k0, k1) from the element poses, on the calling thread:
   // beams.load (force1, torque1, torque2), zero for broken beams; with `virial`, also
   // virial[b] = d_b · force1 (d_b = x_second − x_first), 0 for broken beams.
-  void evaluate_blocks(std::size_t k0, std::size_t k1, const std::vector<ElementPose>& pose,
+  void evaluate_blocks(std::size_t k0, std::size_t k1, const HugeVector<ElementPose>& pose,
                        Beams& beams, const BeamMaterial& mat, double* virial = nullptr) const;
   std::size_t block_count() const { return blocks_.size(); }
 
  private:
-  std::vector<Block> blocks_;  // beams [kLanes·k, kLanes·(k+1)); the last may be partial
+  HugeVector<Block> blocks_;  // beams [kLanes·k, kLanes·(k+1)); the last may be partial
   std::size_t n_beams_ = 0;
   std::vector<Quat> inverse0_;  // R_k0ᵀ as quaternions; empty when every R_k0 = I
   BeamMaterial material_;       // the one the blocks' stiffnesses were formed with

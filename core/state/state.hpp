@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/state/huge_pages.hpp"
 #include "core/state/types.hpp"
 
 namespace granosim {
@@ -53,7 +54,8 @@ struct Beams {
   std::vector<std::uint8_t> intact;
   // Loads of the last force evaluation (zero for broken beams), world frame, one record per
   // beam: the gather reads an end's force and torque from one place (one cache line, mostly).
-  std::vector<BeamEndLoads> load;
+  // On huge pages: written in beam order, read at scattered beam indices by the gather.
+  HugeVector<BeamEndLoads> load;
 
   std::size_t size() const { return first.size(); }
   std::size_t intact_count() const;
@@ -64,8 +66,8 @@ struct Beams {
 // Gathering per element in this fixed order makes force sums independent of threads.
 struct Incidence {
   std::vector<std::size_t> offset;  // size n_elements + 1
-  std::vector<Index> beam;          // beam index
-  std::vector<std::uint8_t> side;   // 0: element is beam.first, 1: beam.second
+  HugeVector<Index> beam;           // beam index
+  HugeVector<std::uint8_t> side;    // 0: element is beam.first, 1: beam.second
 
   static Incidence build(std::size_t n_elements, const Beams& beams);
 };
