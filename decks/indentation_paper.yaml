@@ -6,17 +6,19 @@
 # only 0.36 um of travel, too short for the reported loads). Bottom face held in y (6.1).
 #   scripts/validate_indentation            (runs this deck, prints Table 5 beside ours)
 #   granosim run decks/indentation_paper.yaml --threads 2 --out out/indentation_paper
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s, the fastest speed that keeps P_f
-# within 10 % in the quick scene's sweep (scripts/sweep_indentation; see the quick deck).
+# Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s
+# in the quick scene's sweep on 4 samples (scripts/sweep_indentation --seeds 2,3,4; see the
+# quick deck: 3 m/s flattens the cone by 5.5 +- 0.9 deg).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
-# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 25 774 steps to
-# ruin; P_f^min 19 mN, P_f^max 202 mN; cone at P_f^max 27 +- 13 deg (sector mean),
-# length 17.5 um, surface diameter 15.0 um; 22.1 ns per bond-step on 2 threads,
-# 332 s in all (5.5 min, sample build included) on 2 idle cores (367 s in an earlier,
-# slower period of this machine). (The binary before the
-# last integrator change, equal but for round-off: 25 220 steps, 203 mN, 25 deg, 16.7 um,
-# 14.0 um, 460 s.)
+# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 59 296 steps to
+# ruin; P_f^min 19.5 mN, P_f^max 180 mN; cone at P_f^max 30 +- 17 deg (sector mean),
+# length 16.0 um, surface diameter 17.7 um; 20.3 ns per bond-step on 2 threads, 688 s in
+# all (11.5 min, sample build included). At 3 m/s (before the sweep on several samples
+# moved the decks to 1 m/s): 25 774 steps, P_f 19.4 / 202 mN, cone 27 +- 13 deg, 17.5 um,
+# 15.0 um, 332 s. P_f^max scatters by about 9 % over samples (quick scene at 1 m/s:
+# 125-156 mN on 4 samples), so neither 202 mN (just inside the experiment's 200-500 mN)
+# nor 180 mN (just below it) settles which side of 200 mN this scene's answer lies.
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
@@ -45,7 +47,7 @@ indenter:
   radius: "10 um"
   young_modulus: "1054 GPa"
   poisson_ratio: 0.1
-  velocity: "3 m/s"
+  velocity: "1 m/s"
 boundary:
   - name: bottom
     region: face
@@ -55,9 +57,10 @@ boundary:
     # The support layer may crack (the default, written out). Its elements carry long
     # in-plane hull beams that the block's lateral (Poisson) expansion stretches, and from
     # about 25 mN on they go critical over the whole face; their cracking is what ends this
-    # run at 202 mN. With breakable: false (measured, seed 1): P_f^min unchanged (19 mN, at
-    # the top), no ruin up to 564 mN (47 700 steps, 18 300 critical elements, mostly
-    # diffuse damage), so the cone at P_f^max would be measured in a ruined block.
+    # run (at 202 mN at 3 m/s, 180 mN at 1 m/s). With breakable: false (measured at 3 m/s,
+    # seed 1): P_f^min unchanged (19 mN, at the top), no ruin up to 564 mN (47 700 steps,
+    # 18 300 critical elements, mostly diffuse damage), so the cone at P_f^max would be
+    # measured in a ruined block.
     breakable: true
 stop:
   max_steps: 2000000
@@ -65,6 +68,6 @@ stop:
   ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
 output:
   curve_every: 100
-  field_every: 20000               # a few snapshots (plus the first and the last)
+  field_every: 40000               # a few snapshots (plus the first and the last)
   curves: [step, time, kinetic_energy, elastic_energy, broken_beams, critical_elements,
            indenter]

@@ -11,17 +11,21 @@
 # layer: see boundary below; the block's lateral expansion grows with the load over H).
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
-# Indenter velocity: 3 m/s, ten times the paper's 0.3 m/s: 17 576 steps to ruin, 34 s on
-# 2 threads. scripts/sweep_indentation --velocities 1,3,10 --alphas 0.3,0.7 --jobs 2 on this
-# deck (1 thread per run): P_f^min does not depend on the speed (22.7, 22.7, 22.2 mN at 1, 3
-# and 10 m/s), P_f^max grows with it (135.4, 144.9 (+7 %), 190.8 mN (+41 %)) and the cone
-# angle falls (38.4, 33.2, 30.5 deg). 3 m/s keeps P_f within 10 % of the 1 m/s run, 2.4 times
-# faster, but moves the angle by 5 deg, more than the sweep's 3 deg tolerance; the angle of
-# one run also moves by about 2 deg with round-off-level changes (36.6 deg at 1 m/s with the
-# binary before the orientation renormalisation by a Newton step).
+# Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s:
+# scripts/sweep_indentation --velocities 0.3,1,3,10 --alphas 0.3,0.7 --seeds 2,3,4 --jobs 2
+# (this deck on 4 random samples, seeds 1-4, 1 thread per run). Bias against 0.3 m/s on the
+# same samples (mean +- standard error): 1 m/s P_f^min +5.1 +- 3.1 %, P_f^max -3.5 +- 6.5 %,
+# cone angle -2.3 +- 2.5 deg, 3.2 times faster (kept); 3 m/s P_f^min +5.3 %, P_f^max +1.4 %
+# but the angle -5.5 +- 0.9 deg, beyond the 3 deg tolerance; 10 m/s P_f^max +36 %. The cone
+# flattens with the speed: 38.0, 35.7, 32.4 and 29.8 deg (means of the 4 samples) at 0.3,
+# 1, 3 and 10 m/s. This sample (seed 1) at 1 m/s: 46 764 steps to ruin, P_f 22.7 / 135.4 mN,
+# cone at P_f^max 38.4 deg, 6.35 um, 11.6 um. One sample's angle moves by a few degrees
+# between neighbouring settings (the samples' sector spread is 4-25 deg), so single runs
+# are a weak test of a setting: compare over samples.
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
-# Sweep: alpha 0.3 / 0.5 / 0.7 give P_f^max 139.2 / 144.9 / 158.2 mN, with P_f^min
-# (22.7 mN) unchanged and the cone angle within 3 deg (31.1-33.2 deg).
+# Sweep (at 3 m/s, against the alpha 0.5 run): alpha 0.3 / 0.5 / 0.7 give P_f^max
+# 139.2 / 144.9 / 158.2 mN (-3.9 %, +9.2 %), with P_f^min (22.7 mN) unchanged and the cone
+# angle within 2.1 deg (31.1-33.2 deg).
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
@@ -50,7 +54,7 @@ indenter:
   radius: "10 um"
   young_modulus: "1054 GPa"
   poisson_ratio: 0.1
-  velocity: "3 m/s"
+  velocity: "1 m/s"
 boundary:
   - name: bottom
     region: face
@@ -59,9 +63,10 @@ boundary:
     fix: [y]
     # The support layer may crack (the default, written out). Here its elements are the
     # first critical ones (at 11.7 mN; P_f^min counts the cone region, the upper half, only:
-    # 22.7 mN), and its cracking ends the run at 145 mN. With breakable: false (measured):
-    # the same P_f^min, ruin at 512 mN after 50 167 steps (157 s), the block split by a
-    # median crack and diffuse damage (cone at P_f^max 36.0 deg, 9.2 um, 12.4 um).
+    # 22.7 mN), and its cracking ends the run (at 145 mN at 3 m/s). With breakable: false
+    # (measured at 3 m/s): the same P_f^min, ruin at 512 mN after 50 167 steps (157 s), the
+    # block split by a median crack and diffuse damage (cone at P_f^max 36.0 deg, 9.2 um,
+    # 12.4 um).
     breakable: true
 stop:
   max_steps: 2000000
@@ -69,6 +74,6 @@ stop:
   ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
 output:
   curve_every: 100
-  field_every: 5000                # a few snapshots (plus the first and the last)
+  field_every: 15000               # a few snapshots (plus the first and the last)
   curves: [step, time, kinetic_energy, elastic_energy, broken_beams, critical_elements,
            indenter]

@@ -38,7 +38,7 @@ indenter:
   radius: "10 um"
   young_modulus: "1054 GPa"
   poisson_ratio: 0.1
-  velocity: "3 m/s"
+  velocity: "1 m/s"                # as the quick deck (see its velocity note)
 boundary:
   - name: bottom
     region: face
@@ -47,11 +47,11 @@ boundary:
     fix: [y]
 stop:
   max_steps: 2000000
-  max_travel: "0.8 um"             # the hydrostatic quick deck's travel at ruin
+  max_travel: "0.7 um"             # the hydrostatic quick deck's travel at ruin (0.70 um)
   ruin_fraction: 0                 # off: beams under the first contacts break at 0.1 mN and
                                    # the load dips at once, which the ruin rule takes for ruin
 output:
   curve_every: 100
-  field_every: 5000                # a few snapshots (plus the first and the last)
+  field_every: 15000               # a few snapshots (plus the first and the last)
   curves: [step, time, kinetic_energy, elastic_energy, broken_beams, critical_elements,
            indenter]

@@ -150,15 +150,15 @@ using granosim::test::run_cli;
 // The shortened quick deck of the regression test and of its reference. Regenerate the
 // reference after a deliberate change of the physics, of the sample generation or of the
 // deck (say why in the commit message):
-//   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=3500 \
+//   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=10500 \
 //     --set output.fields=false --out /tmp/iq && cp /tmp/iq/curves.csv \
 //     tests/reference/indentation_quick.csv
-const char* const kRegressionArgs = " --quiet --set stop.max_steps=3500 --set output.fields=false";
+const char* const kRegressionArgs = " --quiet --set stop.max_steps=10500 --set output.fields=false";
 
 TEST_CASE("indentation deck: regression of indentation_quick against reference curves",
           "[indentation][regression]") {
-  // 3500 steps: 0.16 um of travel, up to 14 contacts, the elastic part before the first
-  // critical element (step 3826 with the calibrated threshold).
+  // 10 500 steps at the deck's 1 m/s: 0.16 um of travel, up to 14 contacts, the elastic part
+  // before the first critical element (step 11 411 with the calibrated threshold).
   // Tolerances, relative to the largest magnitude of each reference column:
   //  - 1e-6 on step and time (exact but for the text form);
   //  - 1e-3 on the continuous columns (energies, travel, force, Hertz radius): the run is
@@ -184,7 +184,7 @@ TEST_CASE("indentation deck: regression of indentation_quick against reference c
   const auto got = read_csv((out / "curves.csv").string(), cols);
   REQUIRE(cols == ref_cols);
   REQUIRE(got.size() == ref.size());
-  REQUIRE(ref.size() == 36);  // steps 0, 100, ..., 3500
+  REQUIRE(ref.size() == 106);  // steps 0, 100, ..., 10 500
   for (std::size_t c = 0; c < cols.size(); ++c) {
     double scale = 0.0;
     for (const auto& row : ref) scale = std::max(scale, std::abs(row[c]));
