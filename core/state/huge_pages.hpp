@@ -16,7 +16,7 @@
 // std::allocator. The blocks are deliberately not 2 MiB-aligned: aligning every array to the
 // same boundary made the benchmark slower than without huge pages (16.8 against 15.2 ns per
 // bond-step on 2 threads; the arrays then start on the same cache sets), while unaligned it
-// is 5-8 % faster (scripts/bench's deck, alternating runs). The advice changes where the
+// is 3-8 % faster (scripts/bench's deck, alternating runs). The advice changes where the
 // memory lives, never what is computed: results are bitwise the same with or without huge
 // pages, and a kernel with THP "never" ignores it.
 #pragma once
