@@ -16,9 +16,11 @@
 # length 16.0 um, surface diameter 17.7 um; 20.3 ns per bond-step on 2 threads, 688 s in
 # all (11.5 min, sample build included). At 3 m/s (before the sweep on several samples
 # moved the decks to 1 m/s): 25 774 steps, P_f 19.4 / 202 mN, cone 27 +- 13 deg, 17.5 um,
-# 15.0 um, 332 s. P_f^max scatters by about 9 % over samples (quick scene at 1 m/s:
-# 125-156 mN on 4 samples), so neither 202 mN (just inside the experiment's 200-500 mN)
-# nor 180 mN (just below it) settles which side of 200 mN this scene's answer lies.
+# 15.0 um, 332 s. A second sample at 1 m/s (--set sample.seed=2): 56 493 steps, P_f 14.7 /
+# 164 mN, cone 28 +- 10 deg, 14.6 um, 11.6 um, 770 s in a slow period of the machine. So
+# this scene's P_f^max lies below the experiment's 200-500 mN (180 and 164 mN on two
+# samples); the 3 m/s run's 202 mN was within the sample scatter of that (quick scene at
+# 1 m/s: 125-156 mN on 4 samples, about 9 %).
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
