@@ -237,11 +237,11 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
       "%lld steps max, %d threads, output in %s\n",
       sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
       sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads, dir.c_str());
-  if (sim.find_stage<FailureStage>() && unbreakable_count(sim) > 0)
+  if (const std::int64_t held = unbreakable_count(sim); held > 0 && sim.find_stage<FailureStage>())
     std::printf(
         "failure: %lld elements of boundary groups with breakable: false are never "
         "critical\n",
-        static_cast<long long>(unbreakable_count(sim)));
+        static_cast<long long>(held));
   std::fflush(stdout);
 
   std::vector<double> row(columns.size());
