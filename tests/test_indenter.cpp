@@ -340,7 +340,9 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
     const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
     CHECK(g.sectors_used == 8);
     CHECK(g.points_used == 8 * 40);
-    CHECK(g.inliers == 8 * 40);
+    // The 5 shallowest of each sector's 40 lie within one element diameter (0.5 um) of the
+    // surface: they give the surface diameter, not the flank fit.
+    CHECK(g.inliers == 8 * 35);
     CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
     CHECK(g.angle_spread_deg < 1e-7);
     CHECK(g.length == Approx(l).epsilon(1e-9));
@@ -358,8 +360,48 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
       CHECK(g.angle_spread_deg < 0.5);
       CHECK(g.length == Approx(l).epsilon(0.02));
       CHECK(g.surface_diameter == Approx(d).epsilon(0.01));
-      CHECK(g.inliers >= 8 * 40 * 95 / 100);
+      // The flank points below the surface layer (one element diameter), about 5 % lost to
+      // the noise across that depth or to the outliers' pull.
+      int flank = 0;
+      for (int i = 0; i < 40; ++i)
+        flank += l * i / 39.0 * std::sin(angle * kPi / 180.0) > 2.0 * r ? 1 : 0;
+      CHECK(g.inliers >= static_cast<std::size_t>(8 * flank * 95 / 100));
     }
+  }
+  SECTION("a surface layer, a crack beyond a gap and two sectors crossed by a median crack") {
+    // What the paper deck's critical elements hold besides the cone at P_f^max: the surface
+    // layer's critical elements around the ring, the side faces' cracks further along the
+    // flank's line, and a median crack through the axis that fills the (rho, depth) plane of
+    // the sectors it crosses. The cone is exact, so every part of the rule shows: an angle
+    // pulled by the layer, a length that runs on past the gap, or a mean over the crossed
+    // sectors would each miss by more than the tolerances.
+    auto pts = cone_points(axis, top, 30.0, d, l, 0.0, 0.0, 8, 3);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double ang = 30.0 * kPi / 180.0;
+    const auto at = [&](double rho, double depth, double phi) {
+      return Vec3(axis.x() + rho * std::cos(phi), top - depth, axis.z() + rho * std::sin(phi));
+    };
+    for (int k = 0; k < 8; ++k) {
+      const auto phi = [&] { return -kPi + 2.0 * kPi * (k + 0.05 + 0.9 * u(rng)) / 8.0; };
+      for (int i = 0; i < 25; ++i)  // the surface layer, symmetric about the ring
+        pts.push_back(at(0.5 * d + 4e-6 * (u(rng) - 0.5), 0.0, phi()));
+      for (int i = 0; i < 10; ++i) {  // on the flank's line, 4 um past its end
+        const double s = l + 4e-6 + 2e-6 * u(rng);
+        pts.push_back(at(0.5 * d + s * std::cos(ang), s * std::sin(ang), phi()));
+      }
+      if (k % 4 == 0)  // sectors 0 and 4: a filled plane
+        for (int i = 0; i < 150; ++i)
+          pts.push_back(at(3e-6 + 11e-6 * u(rng), 0.6e-6 + 8.4e-6 * u(rng), phi()));
+    }
+    const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
+    INFO("measured " << g.angle_deg << " +- " << g.angle_spread_deg << " deg, length " << g.length
+                     << ", diameter " << g.surface_diameter);
+    CHECK(g.sectors_used == 8);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+    CHECK(g.length == Approx(l).epsilon(1e-9));
+    CHECK(g.surface_diameter == Approx(d).epsilon(0.02));
+    CHECK(g.angle_spread_deg > 1.0);  // the crossed sectors still show in the spread
   }
   SECTION("too few points") {
     const ConeGeometry g = measure_cone({Vec3(1e-6, 0, 0)}, Vec3::Zero(), 0.0, 0.0, r, 8);

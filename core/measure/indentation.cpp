@@ -160,11 +160,20 @@ ConeGeometry measure_cone(const std::vector<Vec3>& points, Vec3 axis_point, doub
     ++g.points_used;
   }
   const double floor = 1e-9 * std::max(rho_max, element_radius);
+  const double surface_layer = 2.0 * element_radius;  // one element diameter
+  const double crack_gap = 4.0 * surface_layer;       // four element diameters
 
   std::vector<double> slope(ns, kNaN), angles, lengths;
   for (std::size_t k = 0; k < ns; ++k) {
-    const auto& x = rho[k];
-    const auto& y = depth[k];
+    // The flank: the sector's points below the surface layer (the layer's critical
+    // elements, where the ring spreads along the surface, are horizontal and would pull a
+    // fit of the flank towards 0 deg; they give the surface diameter below).
+    std::vector<double> x, y;
+    for (std::size_t i = 0; i < rho[k].size(); ++i)
+      if (depth[k][i] > surface_layer) {
+        x.push_back(rho[k][i]);
+        y.push_back(depth[k][i]);
+      }
     if (x.size() < 5) continue;
     Line l = theil_sen(x, y);
     if (!l.ok()) continue;
@@ -177,43 +186,52 @@ ConeGeometry measure_cone(const std::vector<Vec3>& points, Vec3 axis_point, doub
     }
     const auto count = static_cast<std::size_t>(std::count(use.begin(), use.end(), 1));
     if (count < 5) continue;
-    // Extent of the inliers along the flank direction (1, b)/√(1 + b²) in (ρ, depth).
+    // Length along the flank direction (1, b)/√(1 + b²) in (ρ, depth): the crack is the run
+    // of inliers from the shallowest one down to the first gap wider than crack_gap (beyond
+    // it lie other cracks that happen to meet the line, such as the side faces' cracks), and
+    // it starts at the surface, where the fitted flank crosses depth 0, when the shallowest
+    // inlier is within crack_gap of that point.
     const double norm = std::sqrt(1.0 + l.slope * l.slope);
-    double tmin = kInfinity, tmax = -kInfinity;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      if (!use[i]) continue;
-      const double t = (x[i] + l.slope * y[i]) / norm;
-      tmin = std::min(tmin, t);
-      tmax = std::max(tmax, t);
+    std::vector<double> t;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (use[i]) t.push_back((x[i] + l.slope * y[i]) / norm);
+    std::sort(t.begin(), t.end());
+    std::size_t last = 0;
+    while (last + 1 < t.size() && t[last + 1] - t[last] <= crack_gap) ++last;
+    double start = t.front();
+    if (l.slope > 0.0) {
+      const double t_surface = -l.intercept / l.slope / norm;
+      if (t_surface <= start && start - t_surface <= crack_gap) start = t_surface;
     }
     slope[k] = l.slope;
     angles.push_back(std::atan(l.slope) * 180.0 / std::numbers::pi);
-    lengths.push_back(tmax - tmin);
+    lengths.push_back(t[last] - start);
     g.inliers += count;
   }
   g.sectors_used = static_cast<int>(angles.size());
   if (angles.empty()) return g;
+  // Median over sectors: a sector crossed by another crack system (a median crack through
+  // the axis fills its (ρ, depth) plane with points) gives a fit of that system, not of the
+  // flank; the median ignores up to half such sectors. The spread is the standard deviation
+  // over all sectors, so such sectors still show in it.
   const double na = static_cast<double>(angles.size());
-  double mean = 0.0, len = 0.0, mean_slope = 0.0;
-  for (std::size_t i = 0; i < angles.size(); ++i) {
-    mean += angles[i] / na;
-    len += lengths[i] / na;
-  }
+  double mean = 0.0;
+  for (double a : angles) mean += a / na;
   double var = 0.0;
   for (double a : angles) var += (a - mean) * (a - mean);
-  g.angle_deg = mean;
+  g.angle_deg = median(angles);
   g.angle_spread_deg = angles.size() > 1 ? std::sqrt(var / (na - 1.0)) : 0.0;
-  g.length = len;
-  mean_slope = std::tan(mean * std::numbers::pi / 180.0);
+  g.length = median(lengths);
+  const double median_slope = std::tan(g.angle_deg * std::numbers::pi / 180.0);
 
   // Surface diameter: points within one element diameter of the surface, carried along their
-  // sector's flank (or the mean flank for a sector without a fit) up to depth 0.
+  // sector's flank (or the median flank for a sector without a fit) up to depth 0.
   std::vector<double> surface;
   for (std::size_t k = 0; k < ns; ++k) {
-    const double b = std::isfinite(slope[k]) ? slope[k] : mean_slope;
+    const double b = std::isfinite(slope[k]) ? slope[k] : median_slope;
     for (std::size_t i = 0; i < rho[k].size(); ++i) {
       const double dep = depth[k][i];
-      if (dep > 2.0 * element_radius) continue;
+      if (dep > surface_layer) continue;
       surface.push_back(b > 0.0 ? rho[k][i] - dep / b : rho[k][i]);
     }
   }

@@ -75,14 +75,20 @@ struct ConeGeometry {
 // are used; the axis is parallel to y); top_y: the free surface; contact_radius: points with
 // ρ < contact_radius are the contact zone and left out; element_radius: mean element radius.
 // Method: cylindrical coordinates (ρ, depth = top_y − y, azimuth) about the axis. In each of
-// `sectors` equal azimuthal sectors, the flank depth = c + b ρ is fitted robustly (Theil–Sen
-// slope and median intercept, then least squares on the points within 3 robust standard
-// deviations, twice); sectors with fewer than 5 inliers are skipped. angle = atan(b) averaged
-// over sectors, spread = their sample standard deviation; length = extent of the sector's
-// inliers along the fitted flank (shallowest to deepest), averaged over sectors. Surface
-// diameter = 2 × median, over the points within one element diameter of the surface, of their
-// ρ carried along their sector's flank to depth 0 (ρ − depth/b): this removes the bias of the
-// element centres lying half an element below the surface.
+// `sectors` equal azimuthal sectors, the flank depth = c + b ρ is fitted robustly to the points
+// deeper than one element diameter (Theil–Sen slope and median intercept, then least squares
+// on the points within 3 robust standard deviations, twice); sectors with fewer than 5
+// inliers are skipped. The surface layer (depth ≤ one element diameter) is left out of the
+// flank fit: its critical elements spread along the surface and would flatten it. Per
+// sector: angle = atan(b); length = along the fitted flank, from where it meets the surface
+// (or from the shallowest inlier, if that lies more than 4 element diameters further) to the
+// last inlier before the first gap of more than 4 element diameters between inliers (beyond
+// it lie other cracks the line happens to cross). angle and length are the medians over the
+// sectors (a sector crossed by another crack system, e.g. a median crack through the axis,
+// then cannot move them); spread = the sample standard deviation of the sector angles.
+// Surface diameter = 2 × median, over the points within one element diameter of the surface,
+// of their ρ carried along their sector's flank to depth 0 (ρ − depth/b): this removes the
+// bias of the element centres lying half an element below the surface.
 ConeGeometry measure_cone(const std::vector<Vec3>& points, Vec3 axis_point, double top_y,
                           double contact_radius, double element_radius, int sectors);
 
