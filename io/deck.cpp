@@ -1164,6 +1164,7 @@ RunConfig map_config(Store& st, Errors& e) {
   f.rankine_threshold = r.num("failure.rankine_threshold");
   f.volume = pick(r.word("failure.volume"),
                   {std::pair{"fraction", StressVolume::fraction}, {"sphere", StressVolume::sphere}});
+  f.contact_loads = r.flag("failure.contact_loads", true);
   if (f.criterion == CriterionKind::hydrostatic)
     r.require("failure.hydrostatic_threshold", "failure.criterion");
   if (f.criterion == CriterionKind::rankine)

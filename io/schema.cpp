@@ -96,10 +96,14 @@ const KeyDecl kKeys[] = {
      "equivalent beam stress at which a beam breaks (required for rankine)"},
     {"failure.volume", K::choice, D::none, "fraction", "fraction|sphere",
      "element volume in the stress: sphere volume / volume fraction, or sphere volume"},
+    {"failure.contact_loads", K::boolean, D::none, "true", "",
+     "element stress also sums the indenter contact forces and the reactions of face groups' "
+     "held components, at the element surface (false: beams only, eq. 2 literally)"},
     // integrator (DESIGN.md 3.3)
     {"integrator.time_step", K::number, D::time, "auto", "(0, inf)|auto",
      "time step, or auto = safety x min sqrt(m / k_axial)"},
-    {"integrator.safety", K::number, D::none, "0.1", "(0, 1]", "safety factor of the auto time step"},
+    {"integrator.safety", K::number, D::none, "0.1", "(0, 1]",
+     "safety factor of the auto time step"},
     {"integrator.damping", K::choice, D::none, "none", "none|local|beta", "numerical damping"},
     {"integrator.alpha", K::number, D::none, "0", "[0, 1)",
      "local (Cundall) damping coefficient, > 0 when damping is local"},

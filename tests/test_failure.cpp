@@ -1,11 +1,11 @@
 // Failure criteria (paper section 4, DESIGN.md 3.4): closed-form element stresses, exact
 // threshold, order and thread-count independence, Rankine beam stresses and modes, a small
 // lattice pulled to failure, and the runner's event files.
-#include <catch2/catch.hpp>
 #include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -22,6 +22,7 @@
 #include "core/model/hydrostatic_criterion.hpp"
 #include "core/model/rankine_criterion.hpp"
 #include "core/scene/boundary.hpp"
+#include "core/scene/indenter.hpp"
 #include "io/csv.hpp"
 #include "io/runner.hpp"
 #include "support.hpp"
@@ -178,6 +179,114 @@ TEST_CASE("failure: sc lattice under uniaxial strain has sigma_xx = EA eps / a^2
   for (std::size_t i = 0; i < sim.el.size(); ++i)
     CHECK(element_stress(sim, static_cast<Index>(i)).trace() / 3.0 ==
           Approx(sim.mean_stress[i]).margin(1e-12 * sxx));
+}
+
+TEST_CASE("failure: a held face's reaction completes the stress of its elements (contact loads)",
+          "[failure]") {
+  // The sc lattice of the test above, its two x faces held in x (face groups). A face element
+  // has one x beam; the support's reaction on it, applied where it meets the face (r n from
+  // its centre), stands for the missing beam, so with failure.contact_loads its mean stress
+  // is the interior's. Without, it is half (the beams only, eq. 2 literally).
+  const int n = 5;
+  const double a = 1e-6, eps = 1e-4;
+  GroupSpec lo;
+  lo.name = "lo";
+  lo.region.kind = RegionKind::face;
+  lo.region.face_axis = 0;
+  lo.region.face_side = -1;
+  lo.region.thickness = 0.6 * a;  // the centre layer (the bounds are the spheres')
+  lo.fix_translation = {true, false, false};
+  GroupSpec hi = lo;
+  hi.name = "hi";
+  hi.region.face_side = 1;
+  const Index centre = (2 * n + 2) * n + 2;
+  const Index face_lo = (0 * n + 2) * n + 2, face_hi = (4 * n + 2) * n + 2;
+  for (bool contact : {true, false}) {
+    RunConfig c = hydro_config(1e30);
+    c.failure.contact_loads = contact;
+    c.groups = {lo, hi};
+    Simulation sim = failure_sim(sc_sample(n, a), c);
+    for (auto& x : sim.el.position) x.x() *= 1.0 + eps;
+    sim.compute_forces();
+    const double r = sim.beams.ref[0].radius;
+    const double EA = c.beam.young_modulus * kPi * r * r;
+    const double cell = a * a * a;  // Ω (volume fraction π/6)
+    const double interior = 2.0 * a * (1.0 + eps) * EA * eps / (6.0 * cell);
+    CHECK(sim.mean_stress[static_cast<std::size_t>(centre)] == Approx(interior).epsilon(1e-9));
+    // One x beam, a(1+ε) EAε, plus (contact) the reaction EAε at the arm a/2: 2 · a/2 · EAε.
+    const double face = (a * (1.0 + eps) + (contact ? a : 0.0)) * EA * eps / (6.0 * cell);
+    INFO("contact loads " << contact);
+    CHECK(sim.contact_loads.size() == (contact ? 2u * n * n : 0u));
+    for (Index f : {face_lo, face_hi}) {
+      const auto u = static_cast<std::size_t>(f);
+      CHECK(sim.mean_stress[u] == Approx(face).epsilon(1e-9));
+      if (contact) CHECK(sim.mean_stress[u] == Approx(interior).epsilon(eps));
+      // The full tensor holds the same terms, and the observer path gives the same bits.
+      CHECK(element_stress(sim, f).trace() / 3.0 == Approx(sim.mean_stress[u]).epsilon(1e-12));
+    }
+    CHECK(mean_stresses(sim) == sim.mean_stress);
+  }
+}
+
+TEST_CASE("failure: the indenter's contact force enters the stress of the element it presses",
+          "[failure][indenter]") {
+  // An sc block with its bottom face held in y, the indenter pressed into the top face. The
+  // forces are the same with and without failure.contact_loads; the mean stress differs by
+  // the contact's term, arm · f / Ω with the arm r_j from the centre towards the indenter
+  // (−r_j f/|f|): −2 r_j |f| / (6 Ω) for a pressed element, 0 for every other one.
+  const int n = 5;
+  const double a = 1e-6;
+  std::vector<double> stress[2];
+  std::vector<Vec3> force[2];
+  std::vector<Simulation::ContactLoad> loads;
+  for (int contact = 0; contact < 2; ++contact) {
+    RunConfig c = hydro_config(1e30);
+    c.failure.contact_loads = contact == 1;
+    c.indenter.enabled = true;
+    c.indenter.radius = 3e-6;
+    c.indenter.velocity = 1.0;
+    GroupSpec bottom;
+    bottom.name = "bottom";
+    bottom.region.kind = RegionKind::face;
+    bottom.region.face_axis = 1;
+    bottom.region.face_side = -1;
+    bottom.region.thickness = 0.6 * a;
+    bottom.fix_translation = {false, true, false};
+    c.groups = {bottom};
+    Simulation sim = make_sim(sc_sample(n, a), c);
+    sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+    sim.add_stage(std::make_unique<IndenterStage>(sim, c.indenter));
+    sim.add_stage(make_failure_stage(sim));
+    sim.time = 2e-8 / c.indenter.velocity;  // 20 nm of travel
+    for (auto& st : sim.stages) st->prescribe(sim);
+    sim.compute_forces();
+    stress[contact] = sim.mean_stress;
+    force[contact] = sim.el.force;
+    if (contact == 1) loads = sim.contact_loads;
+  }
+  CHECK(force[0] == force[1]);
+  // The beams are unloaded (the lattice is undeformed): only the indenter's contacts load
+  // elements, and the bottom face's elements carry no force, hence no reaction.
+  REQUIRE(loads.size() >= 1);
+  std::vector<double> expected(stress[0].size(), 0.0);
+  const double cell = a * a * a;
+  for (const auto& l : loads) {
+    const auto u = static_cast<std::size_t>(l.element);
+    REQUIRE(l.force.norm() > 0.0);
+    CHECK(l.force.y() < 0.0);  // pushed down
+    CHECK(l.arm.norm() == Approx(0.5 * a).epsilon(1e-12));
+    CHECK(l.arm.dot(l.force) == Approx(-0.5 * a * l.force.norm()).epsilon(1e-12));
+    expected[u] += -2.0 * 0.5 * a * l.force.norm() / (6.0 * cell);
+  }
+  for (std::size_t u = 0; u < expected.size(); ++u) {
+    INFO("element " << u);
+    if (expected[u] == 0.0) {
+      CHECK(stress[1][u] == stress[0][u]);
+    } else {
+      CHECK(stress[1][u] - stress[0][u] == Approx(expected[u]).epsilon(1e-9));
+      CHECK(stress[1][u] < stress[0][u]);  // compression
+    }
+  }
 }
 
 // ---- (c) breaking exactly at the threshold -----------------------------------------------

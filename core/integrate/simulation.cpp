@@ -329,6 +329,7 @@ void Simulation::beam_forces() {
 }
 
 void Simulation::compute_forces() {
+  contact_loads.clear();
   beam_forces();
   for (auto& s : stages) s->add_forces(*this);
   for (auto& s : stages) s->after_forces(*this);

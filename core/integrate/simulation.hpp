@@ -88,6 +88,19 @@ class Simulation {
   // the same operations and order as detail::virial_trace, so the same bits).
   bool compute_virial = false;
   std::vector<double> virial;
+  // Loads that stages apply at a point of an element's surface rather than through a beam
+  // (the indenter contact, the reaction of a support), for the element stress: σ_i gains
+  // sym(arm ⊗ force) / Ω_i (Love–Weber; a beam's arm is r_ij / 2, hence eq. 2's 1/(2Ω)).
+  // Cleared at the start of every force evaluation; stages append to it only when
+  // records_contact_loads() (the hydrostatic criterion with failure.contact_loads), in stage
+  // order, so the sums over it are deterministic.
+  struct ContactLoad {
+    Index element;
+    Vec3 arm;    // m, contact point − element centre
+    Vec3 force;  // N, on the element
+  };
+  std::vector<ContactLoad> contact_loads;
+  bool records_contact_loads() const { return compute_virial && config.failure.contact_loads; }
 
   // ---- stages ----
   std::vector<std::unique_ptr<Stage>> stages;

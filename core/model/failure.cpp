@@ -82,6 +82,12 @@ Mat3 element_stress(const Simulation& sim, Index i) {
     const Mat3 rf = d * bm.load[b].force1.transpose();
     s += 0.5 * (rf + rf.transpose());
   }
+  // Contact loads (Simulation::contact_loads): arm ⊗ force / Ω = 2 arm ⊗ force / (2Ω).
+  for (const auto& c : sim.contact_loads) {
+    if (c.element != i) continue;
+    const Mat3 af = c.arm * c.force.transpose();
+    s += af + af.transpose();
+  }
   return s / (2.0 * element_volume(sim, i, sim.config.failure.volume));
 }
 
@@ -89,11 +95,17 @@ void mean_stresses(const Simulation& sim, StressVolume volume, std::vector<doubl
   const auto n = static_cast<std::int64_t>(sim.el.size());
   out.resize(sim.el.size());
   const double rho = sim.config.material.density;
+  // The criterion's sums: the beams in incidence order, then the contact loads in their
+  // order, then the volume (the same bits as sim.mean_stress).
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i)
+    out[static_cast<std::size_t>(i)] = detail::virial_trace(sim, static_cast<std::size_t>(i));
+  for (const auto& c : sim.contact_loads)
+    out[static_cast<std::size_t>(c.element)] += detail::contact_virial(c.arm, c.force);
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     const auto u = static_cast<std::size_t>(i);
-    out[u] = detail::virial_trace(sim, u) *
-             detail::inverse_six_volume(sim.el.mass[u], sim.el.radius[u], rho, volume);
+    out[u] *= detail::inverse_six_volume(sim.el.mass[u], sim.el.radius[u], rho, volume);
   }
 }
 

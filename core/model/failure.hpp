@@ -90,6 +90,9 @@ double element_volume(const Simulation& sim, Index i, StressVolume volume);
 // σ_i = 1/(2Ω_i) Σ_j sym(r_ij ⊗ f_ij) over the intact beams of element i, r_ij = x_j − x_i,
 // f_ij the force of beam ij on i (tension positive). Reads the loads of the last force
 // evaluation (call sim.compute_forces() first) and Ω_i from sim.config.failure.volume. Pa.
+// Plus sym(arm ⊗ force)/Ω_i for each of the element's contact loads of that evaluation
+// (Simulation::contact_loads: recorded with the hydrostatic criterion and
+// failure.contact_loads; none otherwise).
 Mat3 element_stress(const Simulation& sim, Index i);
 
 // tr(σ_i)/3 for every element into out (resized), without breaking anything; the same
@@ -128,6 +131,9 @@ inline double virial_trace(const Simulation& sim, std::size_t i) {
   }
   return s;
 }
+
+// A contact load's term in the units of virial_trace: tr(arm ⊗ force)/Ω = 2 arm · force/(2Ω).
+inline double contact_virial(const Vec3& arm, const Vec3& force) { return 2.0 * arm.dot(force); }
 
 // 1/(6Ω_i): tr(σ_i)/3 = virial_trace / (6Ω_i). ρ = material density (fraction volume).
 inline double inverse_six_volume(double mass, double radius, double rho, StressVolume volume) {

@@ -27,7 +27,11 @@ void HydrostaticCriterion::after_forces(Simulation& sim) {
   const std::vector<std::uint8_t>& keep = sim.unbreakable;
 
   // 1. Mean stress of every element on this step's state (eq. 2, trace only: tr sym(r⊗f) =
-  //    r·f). Nothing breaks in this pass, so the element order does not matter.
+  //    r·f), with the stages' contact loads (recorded only with failure.contact_loads):
+  //    arm · force / Ω each, i.e. 2 arm · force in the units of the beam sum r·f / (2Ω).
+  //    Nothing breaks in this pass, so the element order does not matter.
+  for (const auto& c : sim.contact_loads)
+    sim.virial[static_cast<std::size_t>(c.element)] += detail::contact_virial(c.arm, c.force);
   int found = 0;
 #pragma omp parallel for schedule(static) reduction(| : found)
   for (std::int64_t i = 0; i < n; ++i) {

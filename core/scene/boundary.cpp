@@ -78,6 +78,19 @@ const Group* BoundaryStage::find(const std::string& name) const {
 // their constraints to earlier ones).
 void BoundaryStage::apply_masks(Simulation& sim) {
   std::fill(sim.fixed.begin(), sim.fixed.end(), 0);
+  supported_.clear();
+  std::vector<char> seen(sim.el.size(), 0);
+  for (std::size_t k = 0; k < groups_.size(); ++k) {
+    const auto& g = groups_[k];
+    if (released_[k] || g.spec.region.kind != RegionKind::face) continue;
+    Vec3 n = Vec3::Zero();
+    n[g.spec.region.face_axis] = g.spec.region.face_side < 0 ? -1.0 : 1.0;
+    for (Index i : g.members) {
+      auto& s = seen[static_cast<std::size_t>(i)];
+      if (!s) supported_.emplace_back(i, n);
+      s = 1;
+    }
+  }
   for (std::size_t k = 0; k < groups_.size(); ++k) {
     if (released_[k]) continue;
     const auto& g = groups_[k];
@@ -129,6 +142,19 @@ void BoundaryStage::prescribe(Simulation& sim) {
       sim.el.orientation[i] = (R * orientation0_[i]).normalized();
       sim.el.angular_velocity[i] = w;
     }
+  }
+}
+
+void BoundaryStage::after_forces(Simulation& sim) {
+  if (!sim.records_contact_loads()) return;
+  for (const auto& [idx, n] : supported_) {
+    const auto i = static_cast<std::size_t>(idx);
+    const std::uint8_t mask = sim.fixed[i];
+    if (!(mask & 0x07)) continue;
+    Vec3 reaction = Vec3::Zero();
+    for (int c = 0; c < 3; ++c)
+      if (mask & (1u << c)) reaction[c] = -sim.el.force[i][c];
+    if (!reaction.isZero()) sim.contact_loads.push_back({idx, sim.el.radius[i] * n, reaction});
   }
 }
 

@@ -36,6 +36,12 @@ class BoundaryStage : public Stage {
   std::string name() const override { return "boundary"; }
   void prescribe(Simulation& sim) override;
   void add_forces(Simulation& sim) override;
+  // The reactions of the held translation components of face groups, for the element stress
+  // (Simulation::contact_loads): R = −F on those components (a held component does not
+  // accelerate), applied where the element meets the face's support, r_i n̂ from its centre
+  // (n̂ the face's outward normal). Only the face regions have a support plane; the other
+  // regions' reactions are not recorded.
+  void after_forces(Simulation& sim) override;
 
   const std::vector<Group>& groups() const { return groups_; }
   const Group* find(const std::string& name) const;
@@ -43,6 +49,9 @@ class BoundaryStage : public Stage {
  private:
   void apply_masks(Simulation& sim);
   std::vector<Group> groups_;
+  // Members of the active face groups with their face's outward normal (the first such group
+  // of an element), rebuilt with the masks.
+  std::vector<std::pair<Index, Vec3>> supported_;
   std::vector<Quat> orientation0_;
   bool released_all_ = false;
   std::vector<bool> released_;

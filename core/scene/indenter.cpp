@@ -83,6 +83,7 @@ void IndenterStage::add_forces(Simulation& sim) {
   const double R = spec_.radius;
   IndenterMeasures m;
   m.travel = start_.y() - centre_.y();
+  const bool record = sim.records_contact_loads();
   double radius_sum = 0.0;
   for (Index idx : candidates_) {
     const auto j = static_cast<std::size_t>(idx);
@@ -92,6 +93,13 @@ void IndenterStage::add_forces(Simulation& sim) {
     if (!(c.overlap > 0.0)) continue;
     // Central force through the element centre: no torque.
     el.force[j] += c.force_on_element;
+    // For the element stress: applied at the element's surface point facing the indenter,
+    // against the force (which points from the indenter centre through the element's).
+    if (record) {
+      const double fn = c.force_on_element.norm();
+      if (fn > 0.0)
+        sim.contact_loads.push_back({idx, (-r / fn) * c.force_on_element, c.force_on_element});
+    }
     m.force_on_sample += c.force_on_element;
     ++m.contacts;
     const double dx = el.position[j].x() - centre_.x();

@@ -76,6 +76,10 @@ struct FailureSpec {
   double hydrostatic_threshold = 0.0;  // Pa, σ_f^hyd
   double rankine_threshold = 0.0;      // Pa, σ_f
   StressVolume volume = StressVolume::fraction;
+  // Add the loads the stages apply at the element surface (indenter contacts, reactions of
+  // the held components of face groups) to the element stress, as Love–Weber does; false:
+  // the beams only, the paper's eq. 2 taken literally.
+  bool contact_loads = true;
 };
 
 // ---- integrator (DESIGN.md 3.3) -----------------------------------------------------------
