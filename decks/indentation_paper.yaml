@@ -7,20 +7,21 @@
 #   scripts/validate_indentation            (runs this deck, prints Table 5 beside ours)
 #   granosim run decks/indentation_paper.yaml --threads 2 --out out/indentation_paper
 # Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s
-# in the quick scene's sweep on 4 samples (scripts/sweep_indentation --seeds 2,3,4; see the
-# quick deck: 3 m/s flattens the cone by 5.5 +- 0.9 deg).
+# in the quick scene's sweep on 6 samples (scripts/sweep_indentation --seeds 2,3,4,5,6; see
+# the quick deck): bias P_f^min +5.0 %, P_f^max -3.2 %, cone angle +2.9 +- 3.1 deg.
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
-# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 59 296 steps to
-# ruin; P_f^min 19.5 mN, P_f^max 180 mN; cone at P_f^max 30 +- 17 deg (sector mean),
-# length 16.0 um, surface diameter 17.7 um; 20.3 ns per bond-step on 2 threads, 688 s in
-# all (11.5 min, sample build included). At 3 m/s (before the sweep on several samples
-# moved the decks to 1 m/s): 25 774 steps, P_f 19.4 / 202 mN, cone 27 +- 13 deg, 17.5 um,
-# 15.0 um, 332 s. A second sample at 1 m/s (--set sample.seed=2): 56 493 steps, P_f 14.7 /
-# 164 mN, cone 28 +- 10 deg, 14.6 um, 11.6 um, 770 s in a slow period of the machine. So
-# this scene's P_f^max lies below the experiment's 200-500 mN (180 and 164 mN on two
-# samples); the 3 m/s run's 202 mN was within the sample scatter of that (quick scene at
-# 1 m/s: 125-156 mN on 4 samples, about 9 %).
+# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 58 953 steps to
+# ruin; P_f^min 19.5 mN, P_f^max 175 mN; cone at P_f^max 33.9 deg (median of 8 sectors;
+# spread 12.5), length 10.1 um, surface diameter 14.4 um; 22.8 ns per bond-step on 2
+# threads, 768 s in all (12.8 min, sample build included). A second sample
+# (--set sample.seed=2): 55 965 steps, P_f 14.7 / 159 mN, cone 30.0 deg (spread 10.1),
+# 12.7 um, 10.7 um, 789 s. So this scene's P_f^max lies below the experiment's 200-500 mN
+# on both samples. What ends the run: a median crack through the axis, rising from the
+# support, splits the block in the last few per cent of the load (crack_pattern.png).
+# Element stress: failure.contact_loads true (the default) adds the support's reactions
+# and the indenter's contact forces to the stress of the elements they act on. With false
+# (the beams only, eq. 2 literally) the same seeds gave P_f^max 180 and 164 mN.
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
@@ -56,13 +57,14 @@ boundary:
     face: -y
     thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
     fix: [y]
-    # The support layer may crack (the default, written out). Its elements carry long
-    # in-plane hull beams that the block's lateral (Poisson) expansion stretches, and from
-    # about 25 mN on they go critical over the whole face; their cracking is what ends this
-    # run (at 202 mN at 3 m/s, 180 mN at 1 m/s). With breakable: false (measured at 3 m/s,
-    # seed 1): P_f^min unchanged (19 mN, at the top), no ruin up to 564 mN (47 700 steps,
-    # 18 300 critical elements, mostly diffuse damage), so the cone at P_f^max would be
-    # measured in a ruined block.
+    # The support layer may crack (the default, written out). Its elements are held in y;
+    # their stress includes the support's reaction (failure.contact_loads). They still
+    # crack (the in-plane hull beams of the face, stretched by the block's lateral
+    # expansion): seed 1's first at 27 mN, 50 by 115 mN, 100 by 167 mN (without the
+    # reaction: 22, 74 and 97 mN). With breakable: false (measured at 3 m/s, seed 1, before
+    # contact_loads): P_f^min unchanged (19 mN, at the top), no ruin up to 564 mN (47 700
+    # steps, 18 300 critical elements, mostly diffuse damage), so the cone at P_f^max would
+    # be measured in a ruined block.
     breakable: true
 stop:
   max_steps: 2000000

@@ -12,20 +12,21 @@
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
 # Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s:
-# scripts/sweep_indentation --velocities 0.3,1,3,10 --alphas 0.3,0.7 --seeds 2,3,4 --jobs 2
-# (this deck on 4 random samples, seeds 1-4, 1 thread per run). Bias against 0.3 m/s on the
-# same samples (mean +- standard error): 1 m/s P_f^min +5.1 +- 3.1 %, P_f^max -3.5 +- 6.5 %,
-# cone angle -2.3 +- 2.5 deg, 3.2 times faster (kept); 3 m/s P_f^min +5.3 %, P_f^max +1.4 %
-# but the angle -5.5 +- 0.9 deg, beyond the 3 deg tolerance; 10 m/s P_f^max +36 %. The cone
-# flattens with the speed: 38.0, 35.7, 32.4 and 29.8 deg (means of the 4 samples) at 0.3,
-# 1, 3 and 10 m/s. This sample (seed 1) at 1 m/s: 46 764 steps to ruin, P_f 22.7 / 135.4 mN,
-# cone at P_f^max 38.4 deg, 6.35 um, 11.6 um. One sample's angle moves by a few degrees
-# between neighbouring settings (the samples' sector spread is 4-25 deg), so single runs
-# are a weak test of a setting: compare over samples.
+# scripts/sweep_indentation --velocities 0.3,1,3,10 --alphas 0.3,0.7 --seeds 2,3,4,5,6 --jobs 2
+# (this deck on 6 random samples, seeds 1-6, 1 thread per run). Bias against 0.3 m/s on the
+# same samples (mean +- standard error): 1 m/s P_f^min +5.0 +- 2.6 %, P_f^max -3.2 +- 3.6 %,
+# cone angle +2.9 +- 3.1 deg, 3.4 times faster (kept); 3 m/s +5.3 %, +6.4 %, +3.3 +- 2.6 deg
+# (the angle just beyond the 3 deg tolerance); 10 m/s P_f^max +42 %. The angle biases are
+# all within about one standard error of zero: the quick block's cone reaches its side
+# faces, whose own cracks make one sample's angle move by 5-10 deg between settings (two of
+# the six 0.3 m/s runs give 22 and 24 deg, the others 35-38), so compare over samples.
+# This sample (seed 1) at 1 m/s: 48 571 steps to ruin, P_f 22.7 / 145.7 mN, cone at P_f^max
+# 34.8 deg (median of 8 sectors, spread 14.3), 7.2 um, 11.9 um.
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Sweep (at 3 m/s, against the alpha 0.5 run): alpha 0.3 / 0.5 / 0.7 give P_f^max
-# 139.2 / 144.9 / 158.2 mN (-3.9 %, +9.2 %), with P_f^min (22.7 mN) unchanged and the cone
-# angle within 2.1 deg (31.1-33.2 deg).
+# 143.2 / 158.4 / 177.9 mN (-9.6 %, +12.3 %), with P_f^min (22.7 mN) unchanged and the cone
+# angle 33.5 / 34.1 / 33.5 deg. Element count (3 m/s, seed 1): 10 000 / 14 000 / 20 000
+# elements give P_f^max 183 / 158 / 137 mN and 37.3 / 34.1 / 38.7 deg (5 000: no cone).
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
@@ -61,12 +62,13 @@ boundary:
     face: -y
     thickness: "0.5 um"            # the bottom layer of elements (mean radius 0.38 um)
     fix: [y]
-    # The support layer may crack (the default, written out). Here its elements are the
-    # first critical ones (at 11.7 mN; P_f^min counts the cone region, the upper half, only:
-    # 22.7 mN), and its cracking ends the run (at 145 mN at 3 m/s). With breakable: false
-    # (measured at 3 m/s): the same P_f^min, ruin at 512 mN after 50 167 steps (157 s), the
-    # block split by a median crack and diffuse damage (cone at P_f^max 36.0 deg, 9.2 um,
-    # 12.4 um).
+    # The support layer may crack (the default, written out). Its elements are held in y;
+    # their stress includes the support's reaction (failure.contact_loads). They are still
+    # the first critical ones (at 14.6 mN, 11.8 without the reaction; P_f^min counts the
+    # cone region, the upper half, only: 22.7 mN). With breakable: false (1 m/s): the same
+    # P_f^min, then damage through the whole block from about 150 mN on and ruin at 275 mN
+    # after 103 619 steps (338 s), so the cone at P_f^max would be measured in a ruined
+    # block.
     breakable: true
 stop:
   max_steps: 2000000

@@ -47,7 +47,7 @@ boundary:
     fix: [y]
 stop:
   max_steps: 2000000
-  max_travel: "0.7 um"             # the hydrostatic quick deck's travel at ruin (0.70 um)
+  max_travel: "0.7 um"             # about the hydrostatic quick deck's travel at ruin (0.73 um)
   ruin_fraction: 0                 # off: beams under the first contacts break at 0.1 mN and
                                    # the load dips at once, which the ruin rule takes for ruin
 output:

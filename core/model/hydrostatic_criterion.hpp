@@ -8,8 +8,10 @@
 namespace granosim {
 
 // Every step, for every element i: σ_i = 1/(2Ω_i) Σ_j sym(r_ij ⊗ f_ij) (eq. 2) over its
-// intact beams, and sim.mean_stress[i] = tr(σ_i)/3 (Pa, tension positive). Then every element
-// with tr(σ_i)/3 ≥ σ_f^hyd (eq. 4) that is not critical yet becomes critical
+// intact beams, plus sym(arm ⊗ force)/Ω_i for each load a stage applied at its surface
+// (Simulation::contact_loads: the indenter's contacts and the supports' reactions, with
+// failure.contact_loads), and sim.mean_stress[i] = tr(σ_i)/3 (Pa, tension positive). Then every
+// element with tr(σ_i)/3 ≥ σ_f^hyd (eq. 4) that is not critical yet becomes critical
 // (sim.critical_step[i] = step) and all its intact beams break.
 //
 // All elements are evaluated on the same state before anything breaks, so the result does
