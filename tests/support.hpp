@@ -45,6 +45,20 @@ inline Sample list_sample(const std::vector<Vec3>& pos, const std::vector<double
   return s;
 }
 
+// A boundary group on a face of the sample's bounding box (axis 0 x, 1 y, 2 z; side −1 the
+// lower face, +1 the upper), holding the translation components flagged in `fix`.
+inline GroupSpec face_group(const std::string& name, int axis, int side, double thickness,
+                            std::array<bool, 3> fix) {
+  GroupSpec g;
+  g.name = name;
+  g.region.kind = RegionKind::face;
+  g.region.face_axis = axis;
+  g.region.face_side = side;
+  g.region.thickness = thickness;
+  g.fix_translation = fix;
+  return g;
+}
+
 inline Simulation make_sim(const Sample& s, const RunConfig& c) {
   State st = assemble(s, c.material, c.beam);
   return Simulation(std::move(st.elements), std::move(st.beams), c);

@@ -189,16 +189,9 @@ TEST_CASE("failure: a held face's reaction completes the stress of its elements 
   // is the interior's. Without, it is half (the beams only, eq. 2 literally).
   const int n = 5;
   const double a = 1e-6, eps = 1e-4;
-  GroupSpec lo;
-  lo.name = "lo";
-  lo.region.kind = RegionKind::face;
-  lo.region.face_axis = 0;
-  lo.region.face_side = -1;
-  lo.region.thickness = 0.6 * a;  // the centre layer (the bounds are the spheres')
-  lo.fix_translation = {true, false, false};
-  GroupSpec hi = lo;
-  hi.name = "hi";
-  hi.region.face_side = 1;
+  // 0.6 a: the centre layer (the bounds are the spheres').
+  const GroupSpec lo = test::face_group("lo", 0, -1, 0.6 * a, {true, false, false});
+  const GroupSpec hi = test::face_group("hi", 0, 1, 0.6 * a, {true, false, false});
   const Index centre = (2 * n + 2) * n + 2;
   const Index face_lo = (0 * n + 2) * n + 2, face_hi = (4 * n + 2) * n + 2;
   for (bool contact : {true, false}) {
@@ -245,14 +238,7 @@ TEST_CASE("failure: the indenter's contact force enters the stress of the elemen
     c.indenter.enabled = true;
     c.indenter.radius = 3e-6;
     c.indenter.velocity = 1.0;
-    GroupSpec bottom;
-    bottom.name = "bottom";
-    bottom.region.kind = RegionKind::face;
-    bottom.region.face_axis = 1;
-    bottom.region.face_side = -1;
-    bottom.region.thickness = 0.6 * a;
-    bottom.fix_translation = {false, true, false};
-    c.groups = {bottom};
+    c.groups = {test::face_group("bottom", 1, -1, 0.6 * a, {false, true, false})};
     Simulation sim = make_sim(sc_sample(n, a), c);
     sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
     sim.add_stage(std::make_unique<IndenterStage>(sim, c.indenter));

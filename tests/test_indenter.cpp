@@ -435,14 +435,7 @@ TEST_CASE("indenter: bonded hcp block under the indenter follows P ~ delta^(3/2)
   c.stop.max_travel = 0.3e-6;
   c.stop.max_steps = 1000000;
   c.output.curve_every = 20;
-  GroupSpec bottom;
-  bottom.name = "bottom";
-  bottom.region.kind = RegionKind::face;
-  bottom.region.face_axis = 1;
-  bottom.region.face_side = -1;
-  bottom.region.thickness = 0.6e-6;  // the bottom layer
-  bottom.fix_translation = {false, true, false};
-  c.groups = {bottom};
+  c.groups = {test::face_group("bottom", 1, -1, 0.6e-6, {false, true, false})};  // bottom layer
   Simulation sim = test::make_sim(sample, c);
   sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
   auto& ind =
