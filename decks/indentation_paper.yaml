@@ -7,18 +7,25 @@
 #   scripts/validate_indentation            (runs this deck, prints Table 5 beside ours)
 #   granosim run decks/indentation_paper.yaml --threads 2 --out out/indentation_paper
 # Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s
-# in the quick scene's sweep on 6 samples (scripts/sweep_indentation --seeds 2,3,4,5,6; see
-# the quick deck): bias P_f^min +5.0 %, P_f^max -3.2 %, cone angle +2.9 +- 3.1 deg.
+# in the quick scene's sweep on 12 samples (scripts/sweep_indentation --seeds 2,...,12; see
+# the quick deck): bias P_f^min +4.0 +- 2.5 %, P_f^max -3.4 +- 3.3 %, cone angle
+# +0.8 +- 1.9 deg (3 m/s: P_f^max +9.4 +- 2.7 %, at the edge of the 10 % tolerance).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
-# Time step: the paper's 1.5e-11 s (the same element size as the paper's, mean radius
-# 0.38 um). Measured (scripts/validate_indentation --threads 2, seed 1): 58 953 steps to
-# ruin; P_f^min 19.5 mN, P_f^max 175 mN; cone at P_f^max 33.9 deg (median of 8 sectors;
-# spread 12.5), length 10.1 um, surface diameter 14.4 um; 22.8 ns per bond-step on 2
-# threads, 768 s in all (12.8 min, sample build included). A second sample
-# (--set sample.seed=2): 55 965 steps, P_f 14.7 / 159 mN, cone 30.0 deg (spread 10.1),
-# 12.7 um, 10.7 um, 789 s. So this scene's P_f^max lies below the experiment's 200-500 mN
-# on both samples. What ends the run: a median crack through the axis, rising from the
-# support, splits the block in the last few per cent of the load (crack_pattern.png).
+# Time step: 3e-11 s, twice the paper's 1.5e-11 s (the same element size as the paper's,
+# mean radius 0.38 um), 0.25 x the stability estimate sqrt(m/k) = 1.20e-10 s; in the quick
+# scene's sweep on 6 samples it moves P_f^max by +1.3 +- 1.4 % and the cone angle by
+# +0.7 +- 1.1 deg against 1.5e-11 s (see the quick deck). This sample diverges at 0.5 x
+# (6e-11 s, within 200 steps; the stability guard stops it, exit 3).
+# Measured (scripts/validate_indentation --threads 2, seed 1): 29 457 steps to ruin;
+# P_f^min 19.5 mN, P_f^max 175.5 mN; cone at P_f^max 34.8 deg (median of 8 sectors; spread
+# 12.8), length 10.2 um, surface diameter 14.8 um; 21.4 ns per bond-step on 2 threads, 364 s
+# in all (6.1 min, sample build included). A second sample (--set sample.seed=2): 27 885
+# steps, P_f 14.7 / 158.4 mN, cone 30.1 deg (spread 10.5), 12.7 um, 10.4 um, 293 s. With
+# the paper's 1.5e-11 s the same samples gave 58 953 and 55 965 steps, P_f 19.5 / 175 and
+# 14.7 / 159 mN, 33.9 and 30.0 deg, 10.1 and 12.7 um, 14.4 and 10.7 um, in 768 and 789 s.
+# So this scene's P_f^max lies below the experiment's 200-500 mN on both samples. What ends
+# the run: a median crack through the axis, rising from the support, splits the block in
+# the last few per cent of the load (crack_pattern.png).
 # Element stress: failure.contact_loads true (the default) adds the support's reactions
 # and the indenter's contact forces to the stress of the elements they act on. With false
 # (the beams only, eq. 2 literally) the same seeds gave P_f^max 180 and 164 mN.
@@ -42,7 +49,7 @@ material:
 failure:
   criterion: hydrostatic           # threshold: the calibrated one of materials/silica.yaml
 integrator:
-  time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
+  time_step: "3e-11 s"             # 2 x the paper's 1.5e-11 s (6.2): 0.25 x sqrt(m/k) here
   damping: local
   alpha: 0.5
 indenter:

@@ -11,22 +11,35 @@
 # layer: see boundary below; the block's lateral expansion grows with the load over H).
 #   granosim run decks/indentation_quick.yaml --out out/indentation_quick
 #   scripts/plot_indentation out/indentation_quick
-# Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s:
-# scripts/sweep_indentation --velocities 0.3,1,3,10 --alphas 0.3,0.7 --seeds 2,3,4,5,6 --jobs 2
-# (this deck on 6 random samples, seeds 1-6, 1 thread per run). Bias against 0.3 m/s on the
-# same samples (mean +- standard error): 1 m/s P_f^min +5.0 +- 2.6 %, P_f^max -3.2 +- 3.6 %,
-# cone angle +2.9 +- 3.1 deg, 3.4 times faster (kept); 3 m/s +5.3 %, +6.4 %, +3.3 +- 2.6 deg
-# (the angle just beyond the 3 deg tolerance); 10 m/s P_f^max +42 %. The angle biases are
-# all within about one standard error of zero: the quick block's cone reaches its side
-# faces, whose own cracks make one sample's angle move by 5-10 deg between settings (two of
-# the six 0.3 m/s runs give 22 and 24 deg, the others 35-38), so compare over samples.
-# This sample (seed 1) at 1 m/s: 48 571 steps to ruin, P_f 22.7 / 145.7 mN, cone at P_f^max
-# 34.8 deg (median of 8 sectors, spread 14.3), 7.2 um, 11.9 um.
+# Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s
+# (its mean bias over samples within 10 % on P_f^min and P_f^max and 3 deg on the cone
+# angle, with one standard error to spare):
+#   scripts/sweep_indentation --velocities 0.3,1,3,10 --seeds 2,3,4,5,6,7,8,9,10,11,12
+# (this deck on 12 random samples, seeds 1-12, 1 thread per run, the time step below). Bias
+# against 0.3 m/s on the same samples (mean +- standard error): 1 m/s P_f^min +4.0 +- 2.5 %,
+# P_f^max -3.4 +- 3.3 %, cone angle +0.8 +- 1.9 deg, 3.4 times faster (kept); 3 m/s
+# +4.1 +- 2.6 %, +9.4 +- 2.7 %, +0.9 +- 1.6 deg (P_f^max at the edge of the tolerance: not
+# kept); 10 m/s P_f^max +44.5 +- 3.8 %. One sample's angle moves by 5-10 deg between
+# settings (the quick block's cone reaches its side faces, whose own cracks join it; seed 1
+# gives 21.5 deg at 0.3 m/s and 35.9 deg at 1 m/s), so the comparison needs many samples:
+# with 6 (seeds 1-6) the 1 m/s angle bias read +3.9 +- 3.0 deg.
+# Time step: 3e-11 s, twice the paper's 1.5e-11 s: 0.25 x the stability estimate
+# sqrt(m/k) = 1.20e-10 s of these samples. At 1 m/s on seeds 1-6, against the paper's
+# 1.5e-11 s (scripts/sweep_indentation --velocities 1 --time-steps 0.5,1.5,2,2.5 --seeds
+# 2,3,4,5,6): 3e-11 s P_f^min +0.0 %, P_f^max +1.3 +- 1.4 %, angle +0.7 +- 1.1 deg, 2.2 times
+# faster; 4.5e-11 s (0.375 x) +0.0 %, +1.7 +- 2.0 %, -1.5 +- 0.4 deg, 3.1 times faster;
+# 6e-11 s (0.5 x) goes unstable on one sample of six within 100 steps (and on the paper
+# deck's sample within 200), 7.5e-11 s on all six. So 4.5e-11 s also keeps the answer, but
+# 3e-11 s keeps a factor 2 below the first unstable time step (the run header prints the
+# ratio; the stability guard stops a run that diverges, exit 3).
+# This sample (seed 1): 24 301 steps to ruin, P_f 22.7 / 145.8 mN, cone at P_f^max 35.9 deg
+# (median of 8 sectors, spread 14.8), 7.0 um, 11.8 um.
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
-# Sweep (at 3 m/s, against the alpha 0.5 run): alpha 0.3 / 0.5 / 0.7 give P_f^max
-# 143.2 / 158.4 / 177.9 mN (-9.6 %, +12.3 %), with P_f^min (22.7 mN) unchanged and the cone
-# angle 33.5 / 34.1 / 33.5 deg. Element count (3 m/s, seed 1): 10 000 / 14 000 / 20 000
-# elements give P_f^max 183 / 158 / 137 mN and 37.3 / 34.1 / 38.7 deg (5 000: no cone).
+# Sweep (at 3 m/s and 1.5e-11 s, against the alpha 0.5 run): alpha 0.3 / 0.5 / 0.7 give
+# P_f^max 143.2 / 158.4 / 177.9 mN (-9.6 %, +12.3 %), with P_f^min (22.7 mN) unchanged and
+# the cone angle 33.5 / 34.1 / 33.5 deg. Element count (3 m/s, 1.5e-11 s, seed 1): 10 000 /
+# 14 000 / 20 000 elements give P_f^max 183 / 158 / 137 mN and 37.3 / 34.1 / 38.7 deg
+# (5 000: no cone).
 # Failure: hydrostatic (eq. 2-4) with the calibrated threshold of decks/materials/silica.yaml
 # (33.7 MPa for a 50 MPa tensile strength with our Omega_i convention, DESIGN.md 3.4).
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)
@@ -47,7 +60,7 @@ material:
 failure:
   criterion: hydrostatic           # threshold: the calibrated one of materials/silica.yaml
 integrator:
-  time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
+  time_step: "3e-11 s"             # 2 x the paper's 1.5e-11 s (6.2): 0.25 x sqrt(m/k) here
   damping: local
   alpha: 0.5
 indenter:
@@ -65,10 +78,10 @@ boundary:
     # The support layer may crack (the default, written out). Its elements are held in y;
     # their stress includes the support's reaction (failure.contact_loads). They are still
     # the first critical ones (at 14.6 mN, 11.8 without the reaction; P_f^min counts the
-    # cone region, the upper half, only: 22.7 mN). With breakable: false (1 m/s): the same
-    # P_f^min, then damage through the whole block from about 150 mN on and ruin at 275 mN
-    # after 103 619 steps (338 s), so the cone at P_f^max would be measured in a ruined
-    # block.
+    # cone region, the upper half, only: 22.7 mN). With breakable: false (1 m/s and
+    # 1.5e-11 s): the same P_f^min, then damage through the whole block from about 150 mN on
+    # and ruin at 275 mN after 103 619 steps (338 s), so the cone at P_f^max would be
+    # measured in a ruined block.
     breakable: true
 stop:
   max_steps: 2000000

@@ -30,7 +30,7 @@ failure:
   criterion: rankine
   rankine_threshold: "150 MPa"     # 50 MPa tensile strength, see above
 integrator:
-  time_step: "1.5e-11 s"           # the paper's (6.2): 0.134 x sqrt(m/k) here (auto: 0.1 x)
+  time_step: "3e-11 s"             # 2 x the paper's 1.5e-11 s (6.2): 0.25 x sqrt(m/k) here
   damping: local
   alpha: 0.5
 indenter:

@@ -291,7 +291,8 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
   for (const std::string& cmd :
        {py + "validate_table1 --seeds ''", py + "convergence_failure --elements 0",
         py + "sweep_indentation --velocities a,b", py + "sweep_indentation --seeds 1,x",
-        py + "plot_fabric --bins 0 x.csv", py + "packing_profile " + dir + "/not_a_sample.h5",
+        py + "sweep_indentation --time-steps 0", py + "plot_fabric --bins 0 x.csv",
+        py + "packing_profile " + dir + "/not_a_sample.h5",
         py + "packing_profile " + dir + "/not_a_sample.h5 --voxel 0.001",
         py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir}) {
     const auto r = granosim::test::run_shell(cmd);

@@ -56,7 +56,7 @@ const HertzRun& quick_sample_indented() {
     HertzRun h;
     const DeckResult deck = load_deck(
         kQuickDeck, {"failure.criterion=none", "stop.ruin_fraction=0", "indenter.velocity=3 m/s",
-                     "stop.max_travel=0.2 um", "output.curve_every=100"});
+                     "stop.max_travel=0.2 um", "output.curve_every=50"});
     const RunConfig& c = deck.config;
     const Sample sample = obtain_sample(c.sample);
     State st = assemble(sample, c.material, c.beam);
@@ -93,7 +93,7 @@ TEST_CASE("indentation deck: elastic Hertz sphere-on-flat on the calibrated rand
   // The quick deck's sample (20 x 14 x 20 um, 14 000 elements, mean radius 0.38 um, Delaunay
   // beams, calibrated silica) indented by 0.2 um with local damping: contact radius
   // sqrt(R delta) = 1.4 um at the end (about 19 elements touching), ten times that to the
-  // bottom. About 4 400 steps of 88 000 beams: some 20 s on one idle core.
+  // bottom. About 2 200 steps of 97 000 beams: some 10 s on one idle core.
   // Measured (granosim 0.1.0, Release): P / P_Hertz(travel) rises steadily from 0.34 at
   // 8 contacts to 0.61 at 19; the support's reaction is within 5 % of P from 10 contacts on.
   // Why the discrete sample is softer than Hertz: the travel is the network's approach plus
@@ -150,15 +150,15 @@ using granosim::test::run_cli;
 // The shortened quick deck of the regression test and of its reference. Regenerate the
 // reference after a deliberate change of the physics, of the sample generation or of the
 // deck (say why in the commit message):
-//   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=10500 \
+//   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=5200 \
 //     --set output.fields=false --out /tmp/iq && cp /tmp/iq/curves.csv \
 //     tests/reference/indentation_quick.csv
-const char* const kRegressionArgs = " --quiet --set stop.max_steps=10500 --set output.fields=false";
+const char* const kRegressionArgs = " --quiet --set stop.max_steps=5200 --set output.fields=false";
 
 TEST_CASE("indentation deck: regression of indentation_quick against reference curves",
           "[indentation][regression]") {
-  // 10 500 steps at the deck's 1 m/s: 0.16 um of travel, up to 14 contacts, the elastic part
-  // before the first critical element (step 11 411 with the calibrated threshold).
+  // 5 200 steps of 3e-11 s at the deck's 1 m/s: 0.156 um of travel, up to 14 contacts, the
+  // elastic part before the first critical element (step 6 442 with the calibrated threshold).
   // Tolerances, relative to the largest magnitude of each reference column:
   //  - 1e-6 on step and time (exact but for the text form);
   //  - 1e-3 on the continuous columns (energies, travel, force, Hertz radius): the run is
@@ -184,7 +184,7 @@ TEST_CASE("indentation deck: regression of indentation_quick against reference c
   const auto got = read_csv((out / "curves.csv").string(), cols);
   REQUIRE(cols == ref_cols);
   REQUIRE(got.size() == ref.size());
-  REQUIRE(ref.size() == 106);  // steps 0, 100, ..., 10 500
+  REQUIRE(ref.size() == 53);  // steps 0, 100, ..., 5 200
   for (std::size_t c = 0; c < cols.size(); ++c) {
     double scale = 0.0;
     for (const auto& row : ref) scale = std::max(scale, std::abs(row[c]));
