@@ -115,9 +115,11 @@ Stage* Simulation::add_stage(std::unique_ptr<Stage> s) {
 
 void Simulation::build_gather_plan() {
   const std::size_t n = el.size();
-  const std::size_t beams_per_chunk = kChunkBlocks * BeamBatch::kLanes;
+  const auto team = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+  chunk_blocks_ = std::clamp(batch_.block_count() / (8 * team), kMinChunkBlocks, kMaxChunkBlocks);
+  const std::size_t beams_per_chunk = chunk_blocks_ * BeamBatch::kLanes;
   const std::size_t n_chunks =
-      std::max<std::size_t>(1, (batch_.block_count() + kChunkBlocks - 1) / kChunkBlocks);
+      std::max<std::size_t>(1, (batch_.block_count() + chunk_blocks_ - 1) / chunk_blocks_);
   std::vector<std::uint32_t>& last = last_chunk_;
   last.assign(n, 0);
   first_chunk_.assign(n, 0);
@@ -292,7 +294,7 @@ void Simulation::beam_forces() {
     for (;;) {
       const std::size_t c = clock.next.fetch_add(1, std::memory_order_relaxed);
       if (c >= n_chunks) break;
-      batch_.evaluate_blocks(c * kChunkBlocks, std::min(n_blocks, (c + 1) * kChunkBlocks), pose_,
+      batch_.evaluate_blocks(c * chunk_blocks_, std::min(n_blocks, (c + 1) * chunk_blocks_), pose_,
                              beams, beam_material, compute_virial ? beam_virial_.data() : nullptr);
       clock.finish(c);
       ready.clear();

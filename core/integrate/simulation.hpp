@@ -144,13 +144,24 @@ class Simulation {
   HugeVector<ElementPose> pose_;   // per element, refreshed before the beam loop
   BeamBatch batch_;                // beam reference data packed for the vector force loop
   // Force loop schedule (DESIGN.md 3.3, "forces"): the beams are evaluated in chunks of
-  // kChunkBlocks blocks, handed out in increasing order to whichever thread is free, and each
+  // chunk_blocks_ blocks, handed out in increasing order to whichever thread is free, and each
   // element is gathered right after the chunk that holds its last beam, while those beam
   // loads are still in cache, once all its chunks are evaluated (those that wait for a chunk
   // of another thread are gathered after a later chunk or after the barrier). Sums are always
-  // taken in incidence order, so the result does not depend on the thread count or on which
-  // thread evaluates what.
-  static constexpr std::size_t kChunkBlocks = 64;
+  // taken in incidence order, so the result does not depend on the thread count, on the chunk
+  // size or on which thread evaluates what.
+  //
+  // Chunk size: about 8 chunks per thread (so that a thread slowed by other work on the
+  // machine takes fewer of them), within [kMinChunkBlocks, kMaxChunkBlocks]. Small chunks are
+  // costly: an element whose beams lie in chunks of both threads is gathered from load records
+  // that the other core wrote, and those cross between the cores' caches. scripts/bench's deck
+  // on 2 threads, medians of 5 runs: 20.3 / 15.8 / 14.8 / 13.5 / 15.6 / 19.7 ns per bond-step
+  // with chunks of 64 / 512 / 1024 / 2048 / 4096 / 16384 blocks (the last: 4 chunks in all).
+  // Gathering each element right after the 64-block slice of its last beam instead of after
+  // the whole chunk (to keep the loads in cache) made no difference (15.2 against 15.2 ns).
+  static constexpr std::size_t kMinChunkBlocks = 64;
+  static constexpr std::size_t kMaxChunkBlocks = 2048;
+  std::size_t chunk_blocks_ = kMinChunkBlocks;
   std::vector<std::size_t> chunk_offset_;  // CSR over chunks of the elements ready there
   std::vector<Index> chunk_element_;
   std::vector<std::uint32_t> first_chunk_;  // per element: chunk of its first beam

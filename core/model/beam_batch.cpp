@@ -130,8 +130,16 @@ struct Rot {
   oz = R.m[6] * vx + R.m[7] * vy + R.m[8] * vz;
 }
 
-// Ask for the next block's poses while this one is computed: the second ends of a block's
-// beams are scattered over the element array, beyond the reach of the hardware prefetcher.
+// Prefetch distances of the force loop, in blocks. The poses of the second ends of a block's
+// beams are scattered over the element array, beyond the reach of the hardware prefetcher;
+// the blocks themselves are read in order, but 13 cache lines a block came too fast for it on
+// this project's machine: with the blocks asked for 4 ahead, scripts/bench's deck went from
+// 35.8 to 21.8 ns per bond-step on 1 thread and from 24.5 to 19.8 on 2 (medians of 5 runs;
+// 2, 8 and 16 ahead gave the same within the machine's noise).
+constexpr std::size_t kPoseAhead = 2;
+constexpr std::size_t kBlockAhead = 4;
+
+// Ask for a later block's poses while this one is computed.
 inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   for (int l = 0; l < W; ++l) {
     const double* a = pose + kPoseSize * bk.first[l];
@@ -380,7 +388,11 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1, const HugeVector
       for (std::size_t b = b0; b < n_beams_; ++b) scalar(bk, static_cast<int>(b - b0), b);
       continue;
     }
-    if (k + 1 < k1) prefetch_poses(P, blocks_[k + 1]);
+    if (k + kPoseAhead < k1) prefetch_poses(P, blocks_[k + kPoseAhead]);
+    if (k + kBlockAhead < k1) {
+      const char* ahead = reinterpret_cast<const char*>(&blocks_[k + kBlockAhead]);
+      for (std::size_t c = 0; c < sizeof(Block); c += 64) __builtin_prefetch(ahead + c);
+    }
     std::int64_t exact[W];
     if (virial) {
       evaluate_block<true>(P, bk, beams.intact.data() + b0, out + 9 * b0, virial + b0, exact);
