@@ -155,10 +155,11 @@ class Simulation {
   // machine takes fewer of them), within [kMinChunkBlocks, kMaxChunkBlocks]. Small chunks are
   // costly: an element whose beams lie in chunks of both threads is gathered from load records
   // that the other core wrote, and those cross between the cores' caches. scripts/bench's deck
-  // on 2 threads, medians of 5 runs: 20.3 / 15.8 / 14.8 / 13.5 / 15.6 / 19.7 ns per bond-step
-  // with chunks of 64 / 512 / 1024 / 2048 / 4096 / 16384 blocks (the last: 4 chunks in all).
-  // Gathering each element right after the 64-block slice of its last beam instead of after
-  // the whole chunk (to keep the loads in cache) made no difference (15.2 against 15.2 ns).
+  // (500 steps) on 2 threads, medians of 5 alternating runs in two sets: 20.3 / 16.0 (set 1)
+  // and 15.8 / 14.8 / 13.5 / 15.6 / 19.7 ns per bond-step (set 2) with chunks of 64 / 1024
+  // and 512 / 1024 / 2048 / 4096 / 16384 blocks (the last: 4 chunks in all). Gathering each
+  // element right after the 64-block slice of its last beam instead of after the whole chunk
+  // (to keep the loads in cache) made no difference (15.2 against 15.2 ns).
   static constexpr std::size_t kMinChunkBlocks = 64;
   static constexpr std::size_t kMaxChunkBlocks = 2048;
   std::size_t chunk_blocks_ = kMinChunkBlocks;

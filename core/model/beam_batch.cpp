@@ -133,9 +133,10 @@ struct Rot {
 // Prefetch distances of the force loop, in blocks. The poses of the second ends of a block's
 // beams are scattered over the element array, beyond the reach of the hardware prefetcher;
 // the blocks themselves are read in order, but 13 cache lines a block came too fast for it on
-// this project's machine: with the blocks asked for 4 ahead, scripts/bench's deck went from
-// 35.8 to 21.8 ns per bond-step on 1 thread and from 24.5 to 19.8 on 2 (medians of 5 runs;
-// 2, 8 and 16 ahead gave the same within the machine's noise).
+// this project's machine: with the blocks asked for 4 ahead and the poses 2 ahead (1 before),
+// scripts/bench's deck (500 steps) went from 35.8 to 21.8 ns per bond-step on 1 thread and
+// from 24.5 to 19.8 on 2 (medians of 5 alternating runs; blocks 2, 8 and 16 ahead, or poses
+// 1 ahead, gave the same within the machine's noise).
 constexpr std::size_t kPoseAhead = 2;
 constexpr std::size_t kBlockAhead = 4;
 
