@@ -150,6 +150,12 @@ inline void prefetch_poses(const double* pose, const BeamBatch::Block& bk) {
   }
 }
 
+// Ask for a later block's reference data (every cache line of it).
+inline void prefetch_block(const BeamBatch::Block& bk) {
+  const char* p = reinterpret_cast<const char*>(&bk);
+  for (std::size_t c = 0; c < sizeof(BeamBatch::Block); c += 64) __builtin_prefetch(p + c);
+}
+
 // d_b · force1 of a beam (the virial term of its two ends, d_b = x_second − x_first), with
 // the operations of Eigen's d.dot(f) as GCC compiles it elsewhere (detail::virial_trace; the
 // gather formed this term that way before it moved here): d_x f_x + d_y f_y with both products
@@ -390,10 +396,7 @@ void BeamBatch::evaluate_blocks(std::size_t k0, std::size_t k1, const HugeVector
       continue;
     }
     if (k + kPoseAhead < k1) prefetch_poses(P, blocks_[k + kPoseAhead]);
-    if (k + kBlockAhead < k1) {
-      const char* ahead = reinterpret_cast<const char*>(&blocks_[k + kBlockAhead]);
-      for (std::size_t c = 0; c < sizeof(Block); c += 64) __builtin_prefetch(ahead + c);
-    }
+    if (k + kBlockAhead < k1) prefetch_block(blocks_[k + kBlockAhead]);
     std::int64_t exact[W];
     if (virial) {
       evaluate_block<true>(P, bk, beams.intact.data() + b0, out + 9 * b0, virial + b0, exact);
