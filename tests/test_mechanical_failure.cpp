@@ -1,9 +1,11 @@
 // Mechanical tests under continuous loading (DESIGN.md 3.6, paper section 5.2): the loading
 // starts from the velocity field of the imposed deformation (no start-up shock), a test
 // without cracks never reports failure, and bending grips are axially free so that a cracked
-// sample unloads (pure bending). Small cylinders from the failure decks (decks/tensile.yaml,
-// decks/bending.yaml: radius 10 um, length 40 um), 1500 elements, one thread.
+// sample unloads (pure bending), and a CI-sized tensile test with the calibrated silica
+// parameters fails near the 50 MPa target. Small cylinders from the failure decks
+// (decks/tensile.yaml, decks/bending.yaml: radius 10 um, length 40 um), one thread.
 #include <omp.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -16,6 +18,7 @@
 #include "core/scene/mechanical_test.hpp"
 #include "core/scene/scene.hpp"
 #include "io/deck.hpp"
+#include "support.hpp"
 
 using namespace granosim;
 
@@ -57,8 +60,10 @@ TEST_CASE("mechanical: elastic loading is smooth from the first step and does no
           "[mechanical]") {
   const OneThread one_thread;
   for (const char* deck : {"tensile.yaml", "bending.yaml", "torsion.yaml"}) {
-    // Strain 2e-4 at 1e4 /s: 20 ns, about three wave transits; no criterion, no crack.
-    const RunConfig c = small(deck, {"failure.criterion=none", "test.max_strain=2e-4"});
+    // Strain 2e-4 at 1e4 /s: 20 ns, about three wave transits; no criterion, no crack. About
+    // 280 steps at the decks' time step (0.25 x the stability estimate): a record every 8.
+    const RunConfig c =
+        small(deck, {"failure.criterion=none", "test.max_strain=2e-4", "test.check_interval=8"});
     const Sample s = build_sample(c.sample);
     std::vector<TestRecord> rec;
     const TestResult r = run_mechanical_test(s, c, &rec);
@@ -110,4 +115,33 @@ TEST_CASE("mechanical: the progress fraction is the share of max_strain reached"
   INFO("last strain " << last << ", progress " << test->progress(sim));
   CHECK(test->progress(sim) == Approx(last / c.test.max_strain).epsilon(0.05));
   CHECK(test->progress(sim) < 0.5);
+}
+
+TEST_CASE(
+    "mechanical: a CI-sized tensile failure with the calibrated silica parameters is "
+    "within 10 % of the target strength",
+    "[mechanical][failure]") {
+  const OneThread one_thread;
+  const YAML::Node ref = YAML::LoadFile(test::reference_yaml(kSource));
+  const double target = ref["material"]["tensile_strength"].as<double>();  // 50 MPa
+  const YAML::Node material = YAML::LoadFile(kSource + "/decks/materials/silica.yaml");
+  REQUIRE(material["failure"]["hydrostatic_threshold"]);  // written by the failure calibration
+  const double threshold = material["failure"]["hydrostatic_threshold"].as<double>();
+  // decks/tensile.yaml as shipped (it includes the calibrated fragment), on 5 000-element
+  // cylinders instead of 10 000, seeds other than the calibration's (1-4) and Table 1's
+  // (21-24). Measured (granosim 0.1.0, threshold 33.7 MPa): 51.96 and 49.30 MPa, about
+  // 1.5 s of run each; 2 000 and 3 000 elements gave 46.8-50.4 MPa on seeds 31-33.
+  for (const char* seed : {"sample.seed=31", "sample.seed=32"}) {
+    const RunConfig c = load_deck(kSource + "/decks/tensile.yaml",
+                                  {"sample.elements=5000", seed, "output.fields=false"})
+                            .config;
+    REQUIRE(c.failure.criterion == CriterionKind::hydrostatic);
+    REQUIRE(c.failure.hydrostatic_threshold == threshold);
+    const Sample s = build_sample(c.sample);
+    const TestResult r = run_mechanical_test(s, c);
+    INFO(seed << ": " << s.report.elements << " elements, threshold " << threshold
+              << " Pa: strength " << r.peak_stress << " Pa at strain " << r.peak_strain);
+    CHECK(r.failed);
+    CHECK(r.peak_stress == Approx(target).epsilon(0.10));
+  }
 }

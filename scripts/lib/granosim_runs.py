@@ -110,6 +110,11 @@ class Run:
         return bool(self.get("test.failed", False))
 
     @property
+    def unstable(self):
+        """The stability guard stopped the run (exit 3)."""
+        return self.get("run.status") == "numerical_failure"
+
+    @property
     def wall_time(self):
         return float(self.get("run.wall_time_s", math.nan))
 
@@ -182,8 +187,11 @@ class Runner:
                 os.rename(tmp, d)
         return f
 
-    def run(self, deck, sets=None, label=""):
-        """Run DECK with the overrides `sets` (dict key -> value); returns a Run."""
+    def run(self, deck, sets=None, label="", allow_unstable=False):
+        """Run DECK with the overrides `sets` (dict key -> value); returns a Run.
+
+        A run that the stability guard stops (exit 3) ends the script, unless
+        allow_unstable: then it is returned (Run.unstable), and cached like a finished one."""
         deck = os.path.abspath(deck)
         sets = dict(sets or {})
         resolved = self._check(deck, sets)
@@ -196,7 +204,7 @@ class Runner:
         d = os.path.join(self.work, "runs", key)
         if not self.fresh and os.path.exists(os.path.join(d, "summary.yaml")):
             r = Run(d, True)
-            if r.get("run.status") == "ok":
+            if r.get("run.status") == "ok" or (allow_unstable and r.unstable):
                 self.log(f"  {label}: cached ({d})")
                 return r
         shutil.rmtree(d, ignore_errors=True)
@@ -209,7 +217,13 @@ class Runner:
         p = subprocess.run(cmd, capture_output=True, text=True)
         with open(os.path.join(d, "log.txt"), "w") as f:
             f.write(p.stdout + p.stderr)
-        if p.returncode != 0 or not os.path.exists(os.path.join(d, "summary.yaml")):
+        summary = os.path.join(d, "summary.yaml")
+        if p.returncode == 3 and allow_unstable and os.path.exists(summary):
+            r = Run(d, False)
+            self.log(f"  {label}: unstable at step {r.get('run.steps')} (exit 3), "
+                     f"{time.time() - t0:.0f} s wall")
+            return r
+        if p.returncode != 0 or not os.path.exists(summary):
             sys.exit(f"granosim_runs: run failed (exit {p.returncode}): {' '.join(cmd)}\n"
                      f"{p.stdout[-2000:]}{p.stderr[-2000:]}")
         r = Run(d, False)
@@ -217,12 +231,14 @@ class Runner:
                  f"{r.get('run.steps')} steps, {time.time() - t0:.0f} s wall")
         return r
 
-    def run_many(self, items):
+    def run_many(self, items, allow_unstable=False):
         """items: list of (deck, sets, label); returns the Runs in the same order."""
+        def one(it):
+            return self.run(*it, allow_unstable=allow_unstable)
         if self.jobs == 1:
-            return [self.run(*it) for it in items]
+            return [one(it) for it in items]
         with concurrent.futures.ThreadPoolExecutor(self.jobs) as ex:
-            return list(ex.map(lambda it: self.run(*it), items))
+            return list(ex.map(one, items))
 
 
 # ---- torsion crack geometry -------------------------------------------------------------
