@@ -16,13 +16,16 @@
 # scene's sweep on 6 samples it moves P_f^max by +1.3 +- 1.4 % and the cone angle by
 # +0.7 +- 1.1 deg against 1.5e-11 s (see the quick deck). This sample diverges at 0.5 x
 # (6e-11 s, within 200 steps; the stability guard stops it, exit 3).
-# Measured (scripts/validate_indentation --threads 2, seed 1): 29 457 steps to ruin;
-# P_f^min 19.5 mN, P_f^max 175.5 mN; cone at P_f^max 34.8 deg (median of 8 sectors; spread
-# 12.8), length 10.2 um, surface diameter 14.8 um; 21.4 ns per bond-step on 2 threads, 364 s
-# in all (6.1 min, sample build included). A second sample (--set sample.seed=2): 27 885
-# steps, P_f 14.7 / 158.4 mN, cone 30.1 deg (spread 10.5), 12.7 um, 10.4 um, 293 s. With
-# the paper's 1.5e-11 s the same samples gave 58 953 and 55 965 steps, P_f 19.5 / 175 and
-# 14.7 / 159 mN, 33.9 and 30.0 deg, 10.1 and 12.7 um, 14.4 and 10.7 um, in 768 and 789 s.
+# Measured (scripts/validate_indentation --threads 2, seed 1; threshold 33.715 MPa): 29 547
+# steps to ruin; P_f^min 19.5 mN, P_f^max 175.2 mN; cone at P_f^max 34.9 deg (median of 8
+# sectors; spread 12.7), length 10.2 um, surface diameter 14.8 um; 19.4 ns per bond-step on
+# 2 threads, 339 s in all (5.6 min, sample build included). A second sample (--set
+# sample.seed=2): 27 896 steps, P_f 14.7 / 158.2 mN, cone 30.6 deg (spread 10.5), 12.4 um,
+# 10.5 um, 326 s. With the earlier threshold 33.741 MPa (see the quick deck): 29 457 and
+# 27 885 steps, P_f 19.5 / 175.5 and 14.7 / 158.4 mN, 34.8 and 30.1 deg, 10.2 and 12.7 um,
+# 14.8 and 10.4 um; with it and the paper's 1.5e-11 s: 58 953 and 55 965 steps, P_f 19.5 /
+# 175 and 14.7 / 159 mN, 33.9 and 30.0 deg, 10.1 and 12.7 um, 14.4 and 10.7 um, in 768 and
+# 789 s.
 # So this scene's P_f^max lies below the experiment's 200-500 mN on both samples. What ends
 # the run: a median crack through the axis, rising from the support, splits the block in
 # the last few per cent of the load (crack_pattern.png).

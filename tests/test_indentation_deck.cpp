@@ -158,7 +158,7 @@ const char* const kRegressionArgs = " --quiet --set stop.max_steps=5200 --set ou
 TEST_CASE("indentation deck: regression of indentation_quick against reference curves",
           "[indentation][regression]") {
   // 5 200 steps of 3e-11 s at the deck's 1 m/s: 0.156 um of travel, up to 14 contacts, the
-  // elastic part before the first critical element (step 6 442 with the calibrated threshold).
+  // elastic part before the first critical element (step 6 439 with the calibrated threshold).
   // Tolerances, relative to the largest magnitude of each reference column:
   //  - 1e-6 on step and time (exact but for the text form);
   //  - 1e-3 on the continuous columns (energies, travel, force, Hertz radius): the run is
