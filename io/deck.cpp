@@ -55,13 +55,6 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
   return out;
 }
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t");
-  return s.substr(b, e - b + 1);
-}
-
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
   for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
@@ -351,12 +344,12 @@ struct Loader {
 void apply_override(Tree& root, const std::string& text, Errors& e) {
   const Src s{"--set " + text, 0, 0};
   const auto eq = text.find('=');
-  const std::string key = eq == std::string::npos ? "" : trim(text.substr(0, eq));
+  const std::string key = eq == std::string::npos ? "" : trim_blanks(text.substr(0, eq));
   if (key.empty()) {
     e.add(s, "", "expected KEY=VALUE, found '" + text + "'");
     return;
   }
-  const std::string value = trim(text.substr(eq + 1));
+  const std::string value = trim_blanks(text.substr(eq + 1));
 
   // Segments: a map key (name) or a list index (name empty).
   struct Seg {
@@ -547,7 +540,7 @@ std::string integer_cell(const Tree& t, const Range& range, const std::string& e
                          std::int64_t& out) {
   const std::string fail = "expected " + expected + ", found " + describe(t);
   if (t.type != Tree::Type::scalar) return fail;
-  const std::string s = trim(t.text);
+  const std::string s = trim_blanks(t.text);
   std::int64_t v = 0;
   const char* b = s.data() + (s.size() > 1 && s[0] == '+' ? 1 : 0);
   auto [p, ec] = std::from_chars(b, s.data() + s.size(), v);
@@ -572,8 +565,8 @@ bool parse_value(const KeyInfo& k, const Tree& t, const std::string& path, Error
   const std::string found = "expected " + expected + ", found " + describe(t);
   switch (k.kind) {
     case KeyKind::number: {
-      if (t.type == Tree::Type::scalar && in_list(k.words, trim(t.text))) {
-        out.word = trim(t.text);
+      if (t.type == Tree::Type::scalar && in_list(k.words, trim_blanks(t.text))) {
+        out.word = trim_blanks(t.text);
         return true;
       }
       const std::string err = number_cell(t, k.dim, k.range, expected, out.number);

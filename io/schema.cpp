@@ -244,15 +244,8 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t");
-  return s.substr(b, e - b + 1);
-}
-
 double parse_bound(const std::string& s) {
-  const std::string t = trim(s);
+  const std::string t = trim_blanks(s);
   if (t == "inf") return std::numeric_limits<double>::infinity();
   if (t == "-inf") return -std::numeric_limits<double>::infinity();
   return std::stod(t);
@@ -260,7 +253,7 @@ double parse_bound(const std::string& s) {
 
 Range parse_range(const std::string& s, const char* path) {
   Range r;
-  const std::string t = trim(s);
+  const std::string t = trim_blanks(s);
   if (t.empty()) return r;
   const auto comma = t.find(',');
   if (t.size() < 5 || (t.front() != '(' && t.front() != '[') ||
@@ -306,18 +299,18 @@ std::vector<KeyInfo> build_keys() {
       case K::vec3: {
         auto parts = split(allowed, '|');
         k.range = parse_range(parts[0], d.path);
-        for (std::size_t i = 1; i < parts.size(); ++i) k.words.push_back(trim(parts[i]));
+        for (std::size_t i = 1; i < parts.size(); ++i) k.words.push_back(trim_blanks(parts[i]));
         break;
       }
       case K::choice:
       case K::string_list:
         if (!allowed.empty())
-          for (auto& w : split(allowed, '|')) k.words.push_back(trim(w));
+          for (auto& w : split(allowed, '|')) k.words.push_back(trim_blanks(w));
         break;
       case K::number_table:
       case K::integer_table: {
         const auto semi = allowed.find(';');
-        for (auto& w : split(allowed.substr(0, semi), ',')) k.words.push_back(trim(w));
+        for (auto& w : split(allowed.substr(0, semi), ',')) k.words.push_back(trim_blanks(w));
         if (semi != std::string::npos) k.range = parse_range(allowed.substr(semi + 1), d.path);
         break;
       }
@@ -347,6 +340,13 @@ std::string plural_dimension(Dimension dim) {
 }
 
 }  // namespace
+
+std::string trim_blanks(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t");
+  return s.substr(b, e - b + 1);
+}
 
 bool Range::contains(double v) const {
   if (any) return true;

@@ -59,4 +59,8 @@ bool is_section(const std::string& pattern);
 // Every key, one block each: path, kind and unit, default, allowed values, meaning.
 std::string schema_text();
 
+// `s` without its leading and trailing blanks (spaces and tabs): how the declared allowed
+// values and the deck's words are compared.
+std::string trim_blanks(const std::string& s);
+
 }  // namespace granosim
