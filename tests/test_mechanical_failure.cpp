@@ -129,8 +129,8 @@ TEST_CASE(
   const double threshold = material["failure"]["hydrostatic_threshold"].as<double>();
   // decks/tensile.yaml as shipped (it includes the calibrated fragment), on 5 000-element
   // cylinders instead of 10 000, seeds other than the calibration's (1-4) and Table 1's
-  // (21-24). Measured (granosim 0.1.0, threshold 33.7 MPa): 51.96 and 49.30 MPa, about
-  // 1.5 s of run each; 2 000 and 3 000 elements gave 46.8-50.4 MPa on seeds 31-33.
+  // (21-24). Measured (granosim 0.1.0, threshold 33.715 MPa): 51.96 and 49.30 MPa, about
+  // 1 s of run each; 2 000 and 3 000 elements gave 46.8-50.4 MPa on seeds 31-33.
   for (const char* seed : {"sample.seed=31", "sample.seed=32"}) {
     const RunConfig c = load_deck(kSource + "/decks/tensile.yaml",
                                   {"sample.elements=5000", seed, "output.fields=false"})
