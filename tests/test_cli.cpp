@@ -1,5 +1,6 @@
 // End-to-end tests of the granosim binary: decks check, bad input exit codes, outputs,
 // determinism across thread counts, the stability guard, deck regression.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_support.hpp"
 #include "io/csv.hpp"
@@ -158,6 +160,82 @@ TEST_CASE("cli: identical curves for 1 and 2 threads", "[cli][determinism]") {
   }
   CHECK(csv[0].size() > 100);
   CHECK(csv[0] == csv[1]);
+}
+
+namespace {
+
+// summary.yaml without the lines that describe the machine rather than the result (thread
+// count, OpenMP settings, wall time, speeds, memory).
+std::string summary_results(const std::string& path) {
+  std::istringstream in(slurp(path));
+  std::string line, kept;
+  const std::vector<std::string> machine = {
+      "threads:",          "omp_wait_policy:",       "gomp_spincount:", "wall_time_s:",
+      "steps_per_second:", "bond_steps_per_second:", "peak_memory_MB:"};
+  while (std::getline(in, line)) {
+    const auto first = line.find_first_not_of(' ');
+    const std::string body = first == std::string::npos ? "" : line.substr(first);
+    bool skip = false;
+    for (const auto& key : machine) skip = skip || body.rfind(key, 0) == 0;
+    if (!skip) kept += line + "\n";
+  }
+  return kept;
+}
+
+}  // namespace
+
+TEST_CASE("cli: cracking runs give identical outputs for 1 and 2 threads", "[cli][determinism]") {
+  // The paths the elastic bar_pull case above does not take: elements turning critical and
+  // beams breaking in parallel passes, the indenter's contact forces, the support's
+  // reactions in the element stress, the measurements of a cracked run. A 10 x 7 x 10 um
+  // block of 1 750 elements (the quick deck's element size) cracks after about 7 700 steps
+  // (hydrostatic: 17 critical elements by step 12 000, about 4 s a run here); the Rankine
+  // deck breaks about 600 beams; the tensile deck on 5 000 elements runs to failure (about
+  // 540 critical elements, 3 s).
+  struct Case {
+    const char* name;
+    std::string args;
+    std::vector<std::string> files;
+  };
+  const std::string small_block =
+      " --set 'sample.size=[\"10 um\", \"7 um\", \"10 um\"]' --set sample.elements=1750"
+      " --set stop.max_steps=12000";
+  const Case cases[] = {
+      {"indentation_hydrostatic",
+       "/decks/indentation_quick.yaml" + small_block,
+       {"curves.csv", "critical_elements.csv", "broken_beams.csv"}},
+      {"indentation_rankine",
+       "/decks/indentation_rankine.yaml" + small_block,
+       {"curves.csv", "broken_beams.csv"}},
+      {"tensile_failure",
+       "/decks/tensile.yaml --set sample.elements=5000 --set sample.seed=31",
+       {"curves.csv", "test.csv", "critical_elements.csv", "broken_beams.csv"}},
+  };
+  for (const Case& c : cases) {
+    DYNAMIC_SECTION(c.name) {
+      std::string out[2];
+      for (int t = 1; t <= 2; ++t) {
+        out[t - 1] = scratch(std::string("cracking_") + c.name + "_" + std::to_string(t));
+        const auto r =
+            run_cli("run " + kSource + c.args + " --quiet --set output.fields=false --threads " +
+                    std::to_string(t) + " --out " + out[t - 1]);
+        INFO(r.output);
+        REQUIRE(r.code == 0);
+      }
+      // It cracked (header line plus events).
+      const std::string events = slurp(out[0] + "/broken_beams.csv");
+      CHECK(std::count(events.begin(), events.end(), '\n') > 10);
+      for (const auto& f : c.files) {
+        INFO(c.name << ": " << f);
+        const std::string one = slurp(out[0] + "/" + f);
+        CHECK(one.size() > 100);
+        CHECK(one == slurp(out[1] + "/" + f));
+      }
+      const std::string s1 = summary_results(out[0] + "/summary.yaml");
+      CHECK_THAT(s1, Catch::Contains("broken_beams"));
+      CHECK(s1 == summary_results(out[1] + "/summary.yaml"));
+    }
+  }
 }
 
 TEST_CASE("cli: a time step above the stability limit exits with code 3", "[cli][guard]") {
