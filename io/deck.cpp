@@ -1219,6 +1219,17 @@ RunConfig map_config(Store& st, Errors& e) {
       r.error("test.type", "sample.shape",
               "contradictory settings: test.type " + r.word("test.type") +
                   " needs a cylinder along x, found shape " + r.word("sample.shape"));
+    // Grips that meet leave no sample to test (a sample file's length is known only once it
+    // is read: MechanicalTestStage checks the gauge section then).
+    const double length = c.sample.shape.length;
+    if (c.sample.source != SampleSource::file && c.sample.shape.kind == ShapeKind::cylinder &&
+        length > 0.0 && 2.0 * t.grip_thickness >= length) {
+      std::ostringstream os;
+      os << "contradictory settings: expected two grips thinner than half of sample.length ("
+         << length << " m), found " << t.grip_thickness
+         << " m each: no sample is left between them";
+      r.error("test.grip_thickness", "test.grip_thickness", os.str());
+    }
   }
   if (t.method == LoadingMethod::loading) r.require("test.strain_rate", "test.method");
 

@@ -332,6 +332,11 @@ TEST_CASE("cli: errors found after validation name the key and say what is wrong
   // sample with zero force and exit 0).
   CHECK_THAT(late("indentation_quick.yaml", "indenter.velocity=1e300"),
              Catch::Contains("more than 1 % of the smallest element radius"));
+  // Grips that leave less than two element diameters between them (the deck refuses grips
+  // that meet; this one leaves 1 um): the torsion run measured the grips' interface, exit 0.
+  CHECK_THAT(late("torsion.yaml", "test.grip_thickness=19.5 um"),
+             Catch::Contains("leave 1e-06 m between them, expected at least two mean element "
+                             "diameters"));
   const auto r = run_cli("bogus " + kSource + "/decks/bar_pull.yaml");
   CHECK(r.code == 2);
   CHECK_THAT(r.output, Catch::Contains("unknown subcommand 'bogus'"));

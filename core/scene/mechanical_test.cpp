@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 
 #include "core/sample/sample.hpp"
 #include "core/scene/assemble.hpp"
@@ -48,6 +49,17 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   }
   if (left_.empty() || right_.empty())
     throw UserError("test.grip_thickness: a grip selects no element; make it thicker");
+  // The grips are rigid: the test needs a gauge section of free elements between them (at
+  // least two mean diameters long), or it measures the grips' interface.
+  const double gauge = bb.upper.x() - bb.lower.x() - 2.0 * spec.grip_thickness;
+  if (gauge < 4.0 * rmean) {
+    std::ostringstream os;
+    os << "test.grip_thickness: the grips (" << spec.grip_thickness << " m each, on a sample "
+       << bb.upper.x() - bb.lower.x() << " m long) leave " << std::max(gauge, 0.0)
+       << " m between them, expected at least two mean element diameters (" << 4.0 * rmean
+       << " m); make the grips thinner";
+    throw UserError(os.str());
+  }
   if (spec.kind == TestKind::tensile && lateral_.empty())
     throw UserError("test.middle_fraction: no lateral-surface element in the middle part of the "
                     "sample between the grips (grips too thick for the sample, test.grip_thickness, "
