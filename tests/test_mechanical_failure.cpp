@@ -145,3 +145,43 @@ TEST_CASE(
     CHECK(r.peak_stress == Approx(target).epsilon(0.10));
   }
 }
+
+TEST_CASE(
+    "mechanical: elastic bending and torsion moduli match E_M and E_M / (2 (1 + nu_M)) of the "
+    "same sample",
+    "[mechanical]") {
+  // The failure decks' stress formulas (M R / I, 2 T / (pi R^3); grip moments from the grip
+  // elements' forces and beam torques) checked against the sample's own tensile E_M and nu_M
+  // in the elastic range (threshold out of reach, 6e-4 of surface strain). A 5 000-element
+  // cylinder, seed 31. Measured (granosim 0.1.0): E_M 73.4 GPa, nu_M 0.170; bending 74.4 GPa
+  // (+1.3 %); torsion 29.9 GPa against 31.4 (-4.7 %; seed 32 -4.2 %). The torsion deficit
+  // shrinks as the elements get finer (-2.9 % on 10 000 elements, seed 21): the shear strain
+  // is largest in the outer layer of elements, whose packing is looser than the bulk's (the
+  // faces' first layer), so the discrete cylinder's polar moment falls a little short of
+  // pi R^4 / 2. Hence 3 % for bending and 7 %, from below, for torsion: a wrong factor in a
+  // stress formula or in the grip angle fails by far more. (The beam torques on the grip
+  // elements are a small part of the grip moment: without them bending read 73.9 GPa and
+  // torsion 29.8 GPa, so this case does not check them.)
+  const OneThread one_thread;
+  const std::vector<std::string> common = {"sample.elements=5000", "sample.seed=31",
+                                           "failure.hydrostatic_threshold=1e12",
+                                           "test.max_strain=0.0006", "output.fields=false"};
+  const auto run = [&](const char* deck) {
+    const RunConfig c = load_deck(kSource + "/decks/" + deck, common).config;
+    const Sample s = build_sample(c.sample);
+    const TestResult r = run_mechanical_test(s, c);
+    CHECK_FALSE(r.failed);
+    return r;
+  };
+  const TestResult tensile = run("tensile.yaml");
+  const TestResult bending = run("bending.yaml");
+  const TestResult torsion = run("torsion.yaml");
+  const double shear = tensile.young_modulus / (2.0 * (1.0 + tensile.poisson_ratio));
+  INFO("E_M " << tensile.young_modulus << " Pa, nu_M " << tensile.poisson_ratio << ", bending "
+              << bending.modulus << " Pa, torsion " << torsion.modulus << " Pa against " << shear
+              << " Pa");
+  CHECK(tensile.young_modulus == Approx(72.5e9).epsilon(0.03));  // the calibrated silica
+  CHECK(bending.modulus == Approx(tensile.young_modulus).epsilon(0.03));
+  CHECK(torsion.modulus == Approx(shear).epsilon(0.07));
+  CHECK(torsion.modulus < shear);
+}
