@@ -14,7 +14,12 @@ namespace granosim {
 
 std::string format_double(double v) {
   char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  // Whole numbers below 1e15 (steps, counts, round lengths) in plain digits: the shortest
+  // form would write step 100000 as "1e+05", which reads back exactly but not as a step to
+  // grep, awk or a person. Both forms parse to the same double.
+  const bool whole = v == std::trunc(v) && std::abs(v) < 1e15;
+  auto res = whole ? std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed)
+                   : std::to_chars(buf, buf + sizeof buf, v);
   GRANOSIM_CHECK(res.ec == std::errc(), "to_chars failed");
   return std::string(buf, res.ptr);
 }

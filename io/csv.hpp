@@ -44,8 +44,8 @@ std::vector<std::vector<double>> read_csv(const std::string& path,
 void write_csv_table(const std::string& path, const std::vector<std::string>& columns,
                      const std::vector<std::vector<double>>& rows);
 
-// Shortest decimal text that parses back to exactly v (std::to_chars); also used by the
-// summary and XDMF writers.
+// Shortest decimal text that parses back to exactly v (std::to_chars), whole numbers below
+// 1e15 in plain digits ("100000", not "1e+05"); also used by the summary and XDMF writers.
 std::string format_double(double v);
 
 }  // namespace granosim

@@ -161,6 +161,16 @@ TEST_CASE("CSV writer: header and rows round trip, flushed per row", "[output]")
   CHECK(read_csv(path, cols).size() == 3);  // the rejected rows wrote nothing
   CHECK(slurp(path).rfind("time_s,force_N,depth_m\n", 0) == 0);
 
+  // Whole numbers (steps, counts) in plain digits, the rest in the shortest exact form.
+  CHECK(format_double(100000.0) == "100000");
+  CHECK(format_double(2e6) == "2000000");
+  CHECK(format_double(-3e7) == "-30000000");
+  CHECK(format_double(1e15) == "1e+15");
+  CHECK(format_double(2.5e-6) == "2.5e-06");
+  CHECK(format_double(0.1) == "0.1");
+  CHECK(format_double(123456.5) == "123456.5");
+  CHECK(std::stod(format_double(999999999999999.0)) == 999999999999999.0);
+
   write_csv_table(dir.file("hist.csv"), {"k", "count"}, {{0, 1}, {1, 5}, {2, 7}});
   auto hist = read_csv(dir.file("hist.csv"), cols);
   CHECK(cols == std::vector<std::string>{"k", "count"});
@@ -609,6 +619,7 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   s.set("performance.wall_s", 12.0);
   s.set("performance.steps", 100000);          // int → int64
   s.set("performance.beams", std::size_t{7});  // size_t → int64
+  s.set("performance.dt_s", 3e-11);
   s.set("results.curve", std::vector<double>{0.1, 1e-300, -2.5});
   s.set("results.nothing", std::numeric_limits<double>::quiet_NaN());
   s.set("results.E_M_Pa", 73e9);  // replaced in place
@@ -633,6 +644,14 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   CHECK(y["performance"]["beams"].as<std::int64_t>() == 7);
   CHECK(y["results"]["curve"].as<std::vector<double>>() == std::vector<double>{0.1, 1e-300, -2.5});
   CHECK(std::isnan(y["results"]["nothing"].as<double>()));
+  CHECK(y["performance"]["dt_s"].as<double>() == 3e-11);
+  // Doubles keep a point, so that YAML 1.1 readers (PyYAML) read them as floats: its float
+  // needs one, "3e-11" would be a string there.
+  const std::string text = slurp(path);
+  CHECK_THAT(text, Catch::Contains("E_M_Pa: 73000000000.0\n"));
+  CHECK_THAT(text, Catch::Contains("dt_s: 3.0e-11\n"));
+  CHECK_THAT(text, Catch::Contains("1.0e-300"));
+  CHECK_THAT(text, Catch::Contains("wall_s: 12.0\n"));
 
   // Insertion order of the top-level and nested keys.
   std::vector<std::string> top, results;
