@@ -67,6 +67,21 @@ void make_dir(const std::string& dir) {
   if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
 }
 
+// The files a run writes, some only for some scenes (test.csv with a mechanical test, the
+// failure logs with a criterion, fields with output.fields). A rerun into the same
+// directory (out/<deck name>/ by default) removes all of them first, so that no file of an
+// earlier, different run is left beside this one's to be read as its result. Other files
+// (a sample.h5 this run may read, plots) are left alone.
+void remove_run_outputs(const std::string& dir) {
+  for (const char* name : {"curves.csv", "summary.yaml", "fields.h5", "fields.xmf", "test.csv",
+                           "critical_elements.csv", "broken_beams.csv"}) {
+    std::error_code ec;
+    const fs::path p = fs::path(dir) / name;
+    if (fs::is_regular_file(p, ec) && !fs::remove(p, ec))
+      throw UserError(p.string() + ": cannot remove the earlier run's output: " + ec.message());
+  }
+}
+
 void report_to_summary(Summary& s, const std::string& prefix, const SampleReport& r) {
   s.set(prefix + ".elements", r.elements);
   s.set(prefix + ".beams", r.beams);
@@ -217,6 +232,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
 
   const std::string dir = out_dir_for(opt, deck_path);
   make_dir(dir);
+  remove_run_outputs(dir);
   std::vector<std::string> names;
   for (const auto& c : columns) names.push_back(c.name);
   CsvWriter curves((fs::path(dir) / "curves.csv").string(), names);

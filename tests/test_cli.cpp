@@ -121,6 +121,25 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
       "assert 'bar_pull' in str(f['meta'].attrs['deck']) or len(str(f['meta'].attrs['deck']))>0\n"
       "\"";
   CHECK(std::system(py.c_str()) == 0);
+
+  // A rerun into the same directory leaves no output of the earlier run beside its own: the
+  // files it does not write (here the fields, and logs of other scenes) are removed; files
+  // that are not run outputs are kept.
+  for (const char* f :
+       {"test.csv", "critical_elements.csv", "broken_beams.csv", "notes.txt", "sample.h5"})
+    std::ofstream(fs::path(out) / f) << "earlier\n";
+  r = run_cli("run " + kSource +
+              "/decks/bar_pull.yaml --quiet --set stop.max_steps=200 --set output.fields=false "
+              "--out " +
+              out);
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  for (const char* f :
+       {"test.csv", "critical_elements.csv", "broken_beams.csv", "fields.h5", "fields.xmf"})
+    CHECK_FALSE(fs::exists(fs::path(out) / f));
+  CHECK(slurp(out + "/notes.txt") == "earlier\n");
+  CHECK(slurp(out + "/sample.h5") == "earlier\n");
+  CHECK(granosim::read_csv(out + "/curves.csv", cols).size() == 3);  // steps 0, 100, 200
 }
 
 // app/main.cpp: without a user choice, idle OpenMP threads spin briefly then sleep (set by
