@@ -1,13 +1,15 @@
 #include "io/runner.hpp"
 
-#include <algorithm>
-
 #include <omp.h>
+#include <signal.h>  // sigaction
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -81,6 +83,45 @@ void remove_run_outputs(const std::string& dir) {
       throw UserError(p.string() + ": cannot remove the earlier run's output: " + ec.message());
   }
 }
+
+// SIGINT (Ctrl-C) and SIGTERM (kill, timeout, a batch system's time limit) during the time
+// loop end the run at the next step with complete outputs up to it, instead of a curve cut
+// anywhere, no summary and an HDF5 file left open. A second signal ends the process at once
+// (the handler restores the default action).
+std::atomic<bool> g_interrupt{false};
+volatile std::sig_atomic_t g_signal = 0;
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+void on_interrupt_signal(int sig) {
+  g_signal = sig;
+  g_interrupt.store(true, std::memory_order_relaxed);
+  signal(sig, SIG_DFL);
+}
+
+class InterruptHandlers {
+ public:
+  InterruptHandlers() {
+    g_interrupt.store(false);
+    g_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_interrupt_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int k = 0; k < 2; ++k) {
+      sigaction(kSignals[k], nullptr, &old_[k]);
+      // A shell starts background jobs with SIGINT ignored: keep it so.
+      if (old_[k].sa_handler != SIG_IGN) sigaction(kSignals[k], &sa, nullptr);
+    }
+  }
+  ~InterruptHandlers() {
+    for (int k = 0; k < 2; ++k) sigaction(kSignals[k], &old_[k], nullptr);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  static constexpr int kSignals[2] = {SIGINT, SIGTERM};
+  struct sigaction old_[2]{};
+};
 
 void report_to_summary(Summary& s, const std::string& prefix, const SampleReport& r) {
   s.set(prefix + ".elements", r.elements);
@@ -287,6 +328,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("run.gomp_spincount", std::string(spins ? spins : "unset"));
   RunResult res;
   try {
+    InterruptHandlers handlers;
+    sim.interrupt = &g_interrupt;
     res = sim.run();
   } catch (const NumericalError& e) {
     progress.done();
@@ -313,7 +356,9 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
 
   const double sps = res.wall_seconds > 0 ? static_cast<double>(res.steps) / res.wall_seconds : 0;
   const double bps = sps * static_cast<double>(sim.beams.size());
-  summary.set("run.status", "ok");
+  const bool interrupted = res.stop_reason == "interrupted";
+  const int signal_number = interrupted ? static_cast<int>(g_signal) : 0;
+  summary.set("run.status", interrupted ? "interrupted" : "ok");
   summary.set("run.stop_reason", res.stop_reason);
   summary.set("run.steps", res.steps);
   summary.set("run.simulated_time_s", res.time);
@@ -337,6 +382,13 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   std::printf("done: %lld steps (%s) in %.2f s wall, %.0f steps/s, %.3g bond-steps/s\n",
               static_cast<long long>(res.steps), res.stop_reason.c_str(), res.wall_seconds, sps,
               bps);
+  if (interrupted) {
+    std::fflush(stdout);
+    std::cerr << "granosim: interrupted by signal " << signal_number << " ("
+              << (signal_number == SIGINT ? "SIGINT" : "SIGTERM") << ") at step " << res.steps
+              << "; the outputs in " << dir << " are complete up to that step\n";
+    return 128 + signal_number;  // the shell's convention for a process ended by a signal
+  }
   return 0;
 }
 

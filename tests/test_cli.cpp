@@ -257,6 +257,58 @@ TEST_CASE("cli: cracking runs give identical outputs for 1 and 2 threads", "[cli
   }
 }
 
+// io/runner.cpp: SIGINT and SIGTERM end the run at the next step like a stop condition, with
+// the last curve row, a final snapshot and summary.yaml written; exit 128 + signal number.
+TEST_CASE("cli: SIGINT and SIGTERM end a run with complete outputs", "[cli][signal]") {
+  for (const auto& [name, number] : {std::pair<std::string, int>{"SIGTERM", 15}, {"SIGINT", 2}}) {
+    INFO(name);
+    const std::string out = scratch("signal_" + name);
+    // Python sends the signal once the run writes curve rows (the time loop has started).
+    const std::string py =
+        "/usr/bin/python3 -c \"import subprocess,time,os,sys\n"
+        "p=subprocess.Popen(['" GRANOSIM_BINARY "','run','" +
+        kSource +
+        "/decks/bar_pull.yaml','--quiet','--set','stop.max_steps=100000000',"
+        "'--out','" +
+        out +
+        "'])\n"
+        "c='" +
+        out +
+        "/curves.csv'\n"
+        "t=time.time()\n"
+        "while (not os.path.exists(c) or open(c).read().count(chr(10))<3)"
+        " and time.time()-t<60: time.sleep(0.05)\n"
+        "p.send_signal(" +
+        std::to_string(number) +
+        ")\n"
+        "sys.exit(p.wait(timeout=60))\"";
+    const auto r = granosim::test::run_shell(py);
+    INFO(r.output);
+    CHECK(r.code == 128 + number);
+    CHECK_THAT(r.output, Catch::Contains("interrupted by signal " + std::to_string(number) + " (" +
+                                         name + ") at step"));
+    const std::string summary = slurp(out + "/summary.yaml");
+    CHECK_THAT(summary, Catch::Contains("status: \"interrupted\""));
+    CHECK_THAT(summary, Catch::Contains("stop_reason: \"interrupted\""));
+    // The curve ends with the last step, which the summary names, and the fields file holds
+    // its snapshot and closes properly (h5py opens it).
+    std::vector<std::string> cols;
+    const auto rows = granosim::read_csv(out + "/curves.csv", cols);
+    REQUIRE(rows.size() >= 3);
+    const auto last = static_cast<long long>(rows.back()[0]);
+    CHECK(last < 100000000);
+    CHECK_THAT(summary, Catch::Contains("  steps: " + std::to_string(last) + "\n"));
+    const std::string h5 =
+        "/usr/bin/python3 -c \"import h5py\n"
+        "f=h5py.File('" +
+        out +
+        "/fields.h5','r')\n"
+        "assert int(f['snapshots'][sorted(f['snapshots'])[-1]].attrs['step'])==" +
+        std::to_string(last) + "\"";
+    CHECK(std::system(h5.c_str()) == 0);
+  }
+}
+
 TEST_CASE("cli: a time step above the stability limit exits with code 3", "[cli][guard]") {
   const std::string out = scratch("unstable");
   auto r = run_cli("run " + kSource +

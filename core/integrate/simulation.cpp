@@ -514,7 +514,9 @@ RunResult Simulation::run() {
   try {
     while (true) {
       std::string reason;
-      if (step >= stop.max_steps) {
+      if (interrupt && interrupt->load(std::memory_order_relaxed)) {
+        reason = "interrupted";
+      } else if (step >= stop.max_steps) {
         reason = "max_steps";
       } else if (time >= stop.max_time) {
         reason = "max_time";

@@ -119,6 +119,9 @@ class Simulation {
   std::function<void(const Simulation&)> on_snapshot;
   // Progress: called about once a second of wall time with the fraction done (0..1).
   std::function<void(const Simulation&, double fraction, double steps_per_second)> on_progress;
+  // Set (by a signal handler, io/runner.cpp) to end the run at the next step, like a stop
+  // condition: stop reason "interrupted", the last curve row and snapshot written.
+  const std::atomic<bool>* interrupt = nullptr;
 
   // Evaluate all forces on the current state (stages 4–6); used at t = 0 and by tests.
   void compute_forces();
