@@ -84,7 +84,9 @@ boundary:
     # cone region, the upper half, only: 22.7 mN). With breakable: false (1 m/s and
     # 1.5e-11 s): the same P_f^min, then damage through the whole block from about 150 mN on
     # and ruin at 275 mN after 103 619 steps (338 s), so the cone at P_f^max would be
-    # measured in a ruined block.
+    # measured in a ruined block. Held in x, y and z (clamped, not the paper's support;
+    # 2026-12-14): no median crack and no ruin up to stop.max_travel (4 um, 2.30 N, 1 450
+    # critical elements; cone 32.8 deg, 9.1 um long, 16.1 um across), so no P_f^max either.
     breakable: true
 stop:
   max_steps: 2000000
