@@ -87,7 +87,7 @@ void remove_run_outputs(const std::string& dir) {
 // SIGINT (Ctrl-C) and SIGTERM (kill, timeout, a batch system's time limit) during the time
 // loop end the run at the next step with complete outputs up to it, instead of a curve cut
 // anywhere, no summary and an HDF5 file left open. A second signal ends the process at once
-// (the handler restores the default action).
+// (SA_RESETHAND: the first one restores the default action).
 std::atomic<bool> g_interrupt{false};
 volatile std::sig_atomic_t g_signal = 0;
 static_assert(std::atomic<bool>::is_always_lock_free);
@@ -95,7 +95,6 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 void on_interrupt_signal(int sig) {
   g_signal = sig;
   g_interrupt.store(true, std::memory_order_relaxed);
-  signal(sig, SIG_DFL);
 }
 
 class InterruptHandlers {
@@ -105,6 +104,7 @@ class InterruptHandlers {
     g_signal = 0;
     struct sigaction sa {};
     sa.sa_handler = on_interrupt_signal;
+    sa.sa_flags = SA_RESETHAND;
     sigemptyset(&sa.sa_mask);
     for (int k = 0; k < 2; ++k) {
       sigaction(kSignals[k], nullptr, &old_[k]);
