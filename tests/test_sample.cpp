@@ -172,6 +172,28 @@ TEST_CASE("list sample keeps given beams and checks them", "[sample]") {
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.elements"));
 }
 
+TEST_CASE("contact bonding: touching pairs within 0.5 % of r, rattlers to their nearest",
+          "[sample]") {
+  // Radii 1, so r̄ = 1. A touching chain 0-1-2; 3 at a gap of 0.004 from 2 (in contact);
+  // 4 at 0.006 from 0 (no contact, and more than 0.5 from the others: a rattler, bonded to
+  // its nearest, 0); 5 at 0.1 from 4 (a rattler, bonded to 4); 6 out of everyone's reach.
+  Sample s;
+  s.position = {Vec3(0, 0, 0),     Vec3(2, 0, 0),     Vec3(4, 0, 0),   Vec3(6.004, 0, 0),
+                Vec3(0, 2.006, 0), Vec3(0, 4.106, 0), Vec3(50, 50, 50)};
+  s.radius.assign(7, 1.0);
+  bond_contacts(s, kContactTolerance);
+  using B = std::array<Index, 2>;
+  CHECK(s.bonds == std::vector<B>{{0, 1}, {0, 4}, {1, 2}, {2, 3}, {4, 5}});
+  CHECK(std::is_sorted(s.bonds.begin(), s.bonds.end()));
+  const auto deg = degrees(s);
+  CHECK(deg[6] == 0);  // out of every element's reach
+  // With a tolerance of 0.05 (the earlier value) 4 touches 0 directly: the same bond, and 5
+  // stays a rattler bonded to 4.
+  bond_contacts(s, 0.05);
+  CHECK(s.bonds == std::vector<B>{{0, 1}, {0, 4}, {1, 2}, {2, 3}, {4, 5}});
+  CHECK_THROWS_AS(bond_contacts(s, -1.0), UserError);
+}
+
 TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {
   SampleSpec spec = box_spec(8 * kSpacing, 8 * kSpacing, 8 * kSpacing);
   spec.spacing = kSpacing;
@@ -337,8 +359,11 @@ TEST_CASE("random packing of 10 000 elements: fraction, overlap, cardinal, isotr
   Sample c = s;
   bond_contacts(c, kContactTolerance);
   compute_report(c);
-  CHECK(c.report.cardinal_mean > 5.0);
-  CHECK(c.report.cardinal_mean < 7.5);
+  // Contacts of a random close packing: ≈ 6 (paper section 3; isostatic frictionless
+  // spheres); no element without a beam.
+  CHECK(c.report.cardinal_mean > 5.5);
+  CHECK(c.report.cardinal_mean < 6.5);
+  CHECK(c.report.cardinal_min >= 1);
   CHECK(c.report.fabric_deviator < 0.05);
   CHECK(c.report.dropped_edges == 0);
 }

@@ -597,11 +597,44 @@ void bond_contacts(Sample& s, double tolerance) {
   for (double r : s.radius) mean += r;
   if (!s.radius.empty()) mean /= static_cast<double>(s.radius.size());
   const double gap = tolerance * mean;
-  const double range = 2.0 * detail::max_of(s.radius) + gap;
-  s.bonds = detail::find_pairs(s.position, range, [&](std::size_t i, std::size_t j, double d2) {
-    const double reach = s.radius[i] + s.radius[j] + gap;
-    return d2 < reach * reach;
-  });
+  const double reach_rattler = kRattlerReach * mean;
+  const double range = 2.0 * detail::max_of(s.radius) + std::max(gap, reach_rattler);
+  // Every pair within the rattlers' reach, then the contacts among them.
+  const auto near =
+      detail::find_pairs(s.position, range, [&](std::size_t i, std::size_t j, double d2) {
+        const double reach = s.radius[i] + s.radius[j] + std::max(gap, reach_rattler);
+        return d2 < reach * reach;
+      });
+  const std::size_t n = s.position.size();
+  const auto gap_of = [&](const std::array<Index, 2>& p) {
+    const auto i = static_cast<std::size_t>(p[0]), j = static_cast<std::size_t>(p[1]);
+    return (s.position[i] - s.position[j]).norm() - s.radius[i] - s.radius[j];
+  };
+  std::vector<std::uint8_t> bonded(n, 0);
+  s.bonds.clear();
+  for (const auto& p : near) {
+    if (!(gap_of(p) < gap)) continue;
+    s.bonds.push_back(p);
+    bonded[static_cast<std::size_t>(p[0])] = bonded[static_cast<std::size_t>(p[1])] = 1;
+  }
+  // Rattlers (elements that touch no other) would float free: bond each to its nearest
+  // neighbour within reach (the smallest gap; the lower index on a tie). `near` is in
+  // increasing (i, j) order, so the scan and the result do not depend on the thread count.
+  std::vector<std::size_t> best(n, near.size());
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    for (const Index e : near[k]) {
+      const auto u = static_cast<std::size_t>(e);
+      if (bonded[u]) continue;
+      if (best[u] == near.size() || gap_of(near[k]) < gap_of(near[best[u]])) best[u] = k;
+    }
+  }
+  std::vector<std::size_t> extra;
+  for (std::size_t u = 0; u < n; ++u)
+    if (!bonded[u] && best[u] < near.size()) extra.push_back(best[u]);
+  std::sort(extra.begin(), extra.end());
+  extra.erase(std::unique(extra.begin(), extra.end()), extra.end());  // two rattlers, one pair
+  for (std::size_t k : extra) s.bonds.push_back(near[k]);
+  std::sort(s.bonds.begin(), s.bonds.end());
   s.beam_refs.clear();
   s.report.dropped_edges = 0;
 }

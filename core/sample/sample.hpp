@@ -51,7 +51,8 @@ Sample build_random(const SampleSpec& spec);   // random close packing (rcp_pack
 
 // Bonding methods (replace sample.bonds).
 void bond_cutoff(Sample& s, double factor);           // centres closer than factor × (r1 + r2)
-void bond_contacts(Sample& s, double tolerance);      // touching pairs (gap < tolerance × r̄)
+void bond_contacts(Sample& s, double tolerance);  // touching pairs (gap < tolerance × r̄), rattlers
+                                                  // to their nearest neighbour (kRattlerReach)
 void bond_delaunay(Sample& s, double hull_edge_factor);  // CGAL, the only CGAL file
 
 // Builder + bonding as the spec says (not for source = file: io/ loads those).
@@ -79,7 +80,15 @@ void validate_shape(const ShapeSpec& shape);
 // plots (scripts/plot_fabric).
 std::vector<Vec3> beam_directions(const Sample& s);
 
-// Gap tolerance of bonding = contacts in build_sample, in units of the mean radius.
-constexpr double kContactTolerance = 0.05;
+// Gap tolerance of bonding = contacts in build_sample, in units of the mean radius: a pair is
+// in contact when its gap is below 0.5 % of r̄, the accuracy to which the packing places its
+// spheres (mean overlap below 0.5 % of r̄, DESIGN.md 3.1). On the 80 000-element box of
+// scripts/bench_sample the cardinal number is 5.26 with no tolerance, 5.87 with this one and
+// 6.84 with the 0.05 used before (which bonded near neighbours too).
+constexpr double kContactTolerance = 0.005;
+// bonding = contacts: an element that touches no other (a rattler of the packing; 0.7 % of
+// that box) is bonded to its nearest neighbour whose gap is below this many r̄, so that no
+// element floats free of the sample.
+constexpr double kRattlerReach = 0.5;
 
 }  // namespace granosim
