@@ -46,6 +46,26 @@ namespace {
 
 // The thread count a parallel region will get: the request (or all cores), within what the
 // environment allows (OMP_THREAD_LIMIT), as reported in the run header and summary.yaml.
+// A random packing of many elements takes a while (80 000: about 15 s, 320 000: about a
+// minute on 2 cores) before anything else is printed: say so on stderr (not with --quiet).
+Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds) {
+  const bool announce = !quiet && spec.source == SampleSource::random;
+  if (announce) {
+    const std::string what =
+        spec.elements > 0 ? std::to_string(spec.elements) + " elements"
+                          : "elements of mean radius " + format_double(spec.mean_radius) + " m";
+    std::fprintf(stderr, "sample: packing %s at random, then %s bonds ...\n", what.c_str(),
+                 spec.bonding == BondingKind::delaunay   ? "Delaunay"
+                 : spec.bonding == BondingKind::contacts ? "contact"
+                                                         : "cutoff");
+    std::fflush(stderr);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  Sample sample = obtain_sample(spec);
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sample;
+}
+
 int set_threads(int requested) {
   const int n = requested > 0 ? requested : omp_get_num_procs();
   omp_set_num_threads(n);
@@ -264,7 +284,8 @@ void write_failure(const Simulation& sim, const std::string& dir, Summary& summa
 int run_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
   const int threads = set_threads(opt.threads);
   // Everything that can reject the input happens before the output directory exists.
-  Sample sample = obtain_sample(config.sample);
+  double build_s = 0.0;
+  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s);
   State st = assemble(sample, config.material, config.beam);
   Simulation sim(std::move(st.elements), std::move(st.beams), config);
   sim.threads = threads;
@@ -317,6 +338,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("title", config.title);
   report_to_summary(summary, "sample", sample.report);
   criteria_to_summary(summary, misses);
+  summary.set("sample.build_time_s", build_s);
   summary.set("run.time_step_s", sim.dt);
   summary.set("run.stability_estimate_s", sim.dt_stable);
   summary.set("run.threads", static_cast<std::int64_t>(threads));
@@ -394,10 +416,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
 
 int sample_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
   set_threads(opt.threads);
-  const auto t0 = std::chrono::steady_clock::now();
-  Sample sample = obtain_sample(config.sample);
-  const double build_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double build_s = 0.0;
+  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s);
   State st = assemble(sample, config.material, config.beam);
   const std::string dir = out_dir_for(opt, deck_path);
   make_dir(dir);

@@ -190,7 +190,7 @@ std::string summary_results(const std::string& path) {
   std::string line, kept;
   const std::vector<std::string> machine = {
       "threads:",          "omp_wait_policy:",       "gomp_spincount:", "wall_time_s:",
-      "steps_per_second:", "bond_steps_per_second:", "peak_memory_MB:"};
+      "steps_per_second:", "bond_steps_per_second:", "peak_memory_MB:", "build_time_s:"};
   while (std::getline(in, line)) {
     const auto first = line.find_first_not_of(' ');
     const std::string body = first == std::string::npos ? "" : line.substr(first);
@@ -498,8 +498,12 @@ TEST_CASE("cli: a saved sample gives the identical run as generation", "[cli][sa
   REQUIRE(fs::exists(dir + "/sample.h5"));
   CHECK(fs::exists(dir + "/beam_directions.csv"));
   CHECK_THAT(s.output, Catch::Contains("volume fraction"));
+  CHECK_THAT(s.output, !Catch::Contains("sample: packing"));  // --quiet
   const std::string gen = scratch("sample_generated"), load = scratch("sample_loaded");
-  auto a = run_cli("run " + deck + " --quiet --out " + gen);
+  auto a = run_cli("run " + deck + " --out " + gen);
+  // Without --quiet, a random packing is announced before it is built (it can take minutes).
+  CHECK_THAT(a.output, Catch::StartsWith("sample: packing "));
+  CHECK_THAT(a.output, Catch::Contains(" at random, then Delaunay bonds ...\n"));
   auto b = run_cli("run " + deck + " --quiet --set sample.source=file --set sample.file=" + dir +
                    "/sample.h5 --out " + load);
   INFO(a.output << b.output);
