@@ -618,8 +618,8 @@ void bond_contacts(Sample& s, double tolerance) {
     bonded[static_cast<std::size_t>(p[0])] = bonded[static_cast<std::size_t>(p[1])] = 1;
   }
   // Rattlers (elements that touch no other) would float free: bond each to its nearest
-  // neighbour within reach (the smallest gap; the lower index on a tie). `near` is in
-  // increasing (i, j) order, so the scan and the result do not depend on the thread count.
+  // neighbour within reach (the smallest gap; on a tie the first pair in (i, j) order).
+  // `near` is in increasing (i, j) order, so the result does not depend on the thread count.
   std::vector<std::size_t> best(n, near.size());
   for (std::size_t k = 0; k < near.size(); ++k) {
     for (const Index e : near[k]) {

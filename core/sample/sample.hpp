@@ -83,8 +83,9 @@ std::vector<Vec3> beam_directions(const Sample& s);
 // Gap tolerance of bonding = contacts in build_sample, in units of the mean radius: a pair is
 // in contact when its gap is below 0.5 % of r̄, the accuracy to which the packing places its
 // spheres (mean overlap below 0.5 % of r̄, DESIGN.md 3.1). On the 80 000-element box of
-// scripts/bench_sample the cardinal number is 5.26 with no tolerance, 5.87 with this one and
-// 6.84 with the 0.05 used before (which bonded near neighbours too).
+// scripts/bench_sample the contacts alone give a cardinal number of 5.26 with no tolerance,
+// 5.87 with this one and 6.84 with the 0.05 used before (which bonded near neighbours too);
+// with the rattlers' bonds below, 5.89.
 constexpr double kContactTolerance = 0.005;
 // bonding = contacts: an element that touches no other (a rattler of the packing; 0.7 % of
 // that box) is bonded to its nearest neighbour whose gap is below this many r̄, so that no
