@@ -24,6 +24,11 @@ std::string format_double(double v) {
   return std::string(buf, res.ptr);
 }
 
+void insert_point_before_exponent(std::string& text) {
+  const auto e = text.find('e');
+  if (e != std::string::npos && text.find('.') == std::string::npos) text.insert(e, ".0");
+}
+
 CsvWriter::CsvWriter(const std::string& path, std::vector<std::string> columns)
     : path_(path), columns_(std::move(columns)) {
   GRANOSIM_CHECK(!columns_.empty(), "CSV " + path_ + " needs at least one column");

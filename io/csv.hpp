@@ -48,4 +48,9 @@ void write_csv_table(const std::string& path, const std::vector<std::string>& co
 // 1e15 in plain digits ("100000", not "1e+05"); also used by the summary and XDMF writers.
 std::string format_double(double v);
 
+// YAML 1.1 readers (PyYAML) take a number with an exponent for a float only when it has a
+// decimal point ("3e-11" is a string there): inserts ".0" before the exponent of such text.
+// For the deck and summary writers.
+void insert_point_before_exponent(std::string& text);
+
 }  // namespace granosim

@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "io/csv.hpp"
 #include "io/schema.hpp"
 #include "io/units.hpp"
 
@@ -1286,8 +1287,7 @@ std::string number_text(double v) {
   char buf[64];
   auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
   std::string s(buf, ec == std::errc() ? p : buf);
-  const auto epos = s.find('e');
-  if (epos != std::string::npos && s.find('.') == std::string::npos) s.insert(epos, ".0");
+  insert_point_before_exponent(s);
   return s;
 }
 

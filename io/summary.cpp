@@ -30,15 +30,9 @@ std::string yaml_double(double v) {
   if (std::isnan(v)) return ".nan";
   if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
   std::string s = format_double(v);
-  // Keep a double recognisable as one to YAML 1.1 readers too (PyYAML's float needs a
-  // point: it reads "3e-11" as a string): 1 → 1.0, 3e-11 → 3.0e-11.
-  if (s.find('.') == std::string::npos) {
-    const auto e = s.find('e');
-    if (e == std::string::npos)
-      s += ".0";
-    else
-      s.insert(e, ".0");
-  }
+  // Keep a double recognisable as one, to YAML 1.1 readers too: 1 → 1.0, 3e-11 → 3.0e-11.
+  insert_point_before_exponent(s);
+  if (s.find('.') == std::string::npos) s += ".0";
   return s;
 }
 

@@ -606,16 +606,15 @@ void bond_contacts(Sample& s, double tolerance) {
         return d2 < reach * reach;
       });
   const std::size_t n = s.position.size();
-  const auto gap_of = [&](const std::array<Index, 2>& p) {
-    const auto i = static_cast<std::size_t>(p[0]), j = static_cast<std::size_t>(p[1]);
-    return (s.position[i] - s.position[j]).norm() - s.radius[i] - s.radius[j];
-  };
+  std::vector<double> gaps(near.size());
   std::vector<std::uint8_t> bonded(n, 0);
   s.bonds.clear();
-  for (const auto& p : near) {
-    if (!(gap_of(p) < gap)) continue;
-    s.bonds.push_back(p);
-    bonded[static_cast<std::size_t>(p[0])] = bonded[static_cast<std::size_t>(p[1])] = 1;
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    const auto i = static_cast<std::size_t>(near[k][0]), j = static_cast<std::size_t>(near[k][1]);
+    gaps[k] = (s.position[i] - s.position[j]).norm() - s.radius[i] - s.radius[j];
+    if (!(gaps[k] < gap)) continue;
+    s.bonds.push_back(near[k]);
+    bonded[i] = bonded[j] = 1;
   }
   // Rattlers (elements that touch no other) would float free: bond each to its nearest
   // neighbour within reach (the smallest gap; on a tie the first pair in (i, j) order).
@@ -625,7 +624,7 @@ void bond_contacts(Sample& s, double tolerance) {
     for (const Index e : near[k]) {
       const auto u = static_cast<std::size_t>(e);
       if (bonded[u]) continue;
-      if (best[u] == near.size() || gap_of(near[k]) < gap_of(near[best[u]])) best[u] = k;
+      if (best[u] == near.size() || gaps[k] < gaps[best[u]]) best[u] = k;
     }
   }
   std::vector<std::size_t> extra;
