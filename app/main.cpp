@@ -45,7 +45,10 @@ const CLI::Validator kThreadCount(
 
 void add_common(CLI::App* cmd, Args& a, bool with_out) {
   cmd->add_option("deck", a.deck, "YAML deck")->required();
-  cmd->add_option("--set", a.overrides, "Override a deck key: key.path=value (repeatable)");
+  // One KEY=VALUE per --set (repeat the option for more), so that a deck written after it
+  // is the deck and not a second override.
+  cmd->add_option("--set", a.overrides, "Override a deck key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   if (with_out) {
     cmd->add_option("--out", a.opt.out_dir, "Output directory (default out/<deck name>)");
     cmd->add_option("--threads", a.opt.threads, "OpenMP threads (default: all cores)")
@@ -91,6 +94,7 @@ int dispatch(int argc, char** argv) {
     return 0;
   }
   const granosim::DeckResult deck = granosim::load_deck(a.deck, a.overrides);
+  for (const std::string& w : deck.warnings) std::cerr << "granosim: warning: " << w << "\n";
   if (check->parsed()) {
     std::cout << deck.resolved_text;
     return 0;

@@ -25,6 +25,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A progress line on stdout, unless --quiet.
+template <class... A>
+void say(bool quiet, const char* fmt, A... args) {
+  if (quiet) return;
+  std::printf(fmt, args...);
+  std::fflush(stdout);
+}
+
 struct Stat {
   double mean = 0.0, std = 0.0;
 };
@@ -44,15 +52,15 @@ struct Elastic {
 
 class Calibrator {
  public:
-  Calibrator(const RunConfig& config, const std::string& dir) : config_(config), dir_(dir) {
+  Calibrator(const RunConfig& config, const std::string& dir, bool quiet)
+      : config_(config), dir_(dir), quiet_(quiet) {
     const auto& cb = config.calibrate;
     for (std::int64_t k = 0; k < cb.seeds; ++k) {
       SampleSpec spec = config.sample;
       spec.seed = config.sample.seed + static_cast<std::uint64_t>(k);
-      std::printf("calibrate: building sample %lld/%lld (seed %llu)\n",
-                  static_cast<long long>(k + 1), static_cast<long long>(cb.seeds),
-                  static_cast<unsigned long long>(spec.seed));
-      std::fflush(stdout);
+      say(quiet_, "calibrate: building sample %lld/%lld (seed %llu)\n",
+          static_cast<long long>(k + 1), static_cast<long long>(cb.seeds),
+          static_cast<unsigned long long>(spec.seed));
       samples_.push_back(obtain_sample(spec));
       if (spec.source == SampleSource::file) break;  // one file: one sample
     }
@@ -63,9 +71,10 @@ class Calibrator {
                       "needs at least 1000 (the paper's results are stable above 10 000)");
     }
     if (n < 10000) {
-      std::printf("calibrate: note: %lld elements; the paper's parameters are stable above "
-                  "10 000, expect a few %% of sample-size bias\n",
-                  static_cast<long long>(n));
+      std::fprintf(stderr,
+                   "calibrate: note: %lld elements; the paper's parameters are stable above "
+                   "10 000, expect a few %% of sample-size bias\n",
+                   static_cast<long long>(n));
     }
   }
 
@@ -79,17 +88,18 @@ class Calibrator {
     for (const auto& s : samples_) {
       const TestResult r = run_mechanical_test(s, c);
       if (r.unconverged > 0)
-        std::printf("calibrate: warning: %lld increments did not reach equilibrium "
-                    "(raise test.max_relax_steps)\n", static_cast<long long>(r.unconverged));
+        std::fprintf(stderr,
+                     "calibrate: warning: %lld increments did not reach equilibrium "
+                     "(raise test.max_relax_steps)\n",
+                     static_cast<long long>(r.unconverged));
       e.push_back(r.young_modulus);
       nu.push_back(r.poisson_ratio);
     }
     Elastic out{stat(e), stat(nu)};
     rows_.push_back({static_cast<double>(rows_.size()), ratio, young, out.young.mean,
                      out.young.std, out.poisson.mean, out.poisson.std, 0.0, 0.0, 0.0});
-    std::printf("  radius_ratio %.6f, E_mu %.6g Pa -> E_M %.6g +- %.3g Pa, nu_M %.5f +- %.5f\n",
-                ratio, young, out.young.mean, out.young.std, out.poisson.mean, out.poisson.std);
-    std::fflush(stdout);
+    say(quiet_, "  radius_ratio %.6f, E_mu %.6g Pa -> E_M %.6g +- %.3g Pa, nu_M %.5f +- %.5f\n",
+        ratio, young, out.young.mean, out.young.std, out.poisson.mean, out.poisson.std);
     return out;
   }
 
@@ -111,9 +121,8 @@ class Calibrator {
     const Stat st = stat(s);
     rows_.push_back({static_cast<double>(rows_.size()), ratio, young, 0, 0, 0, 0, threshold,
                      st.mean, st.std});
-    std::printf("  threshold %.6g Pa -> failure stress %.6g +- %.3g Pa\n", threshold, st.mean,
-                st.std);
-    std::fflush(stdout);
+    say(quiet_, "  threshold %.6g Pa -> failure stress %.6g +- %.3g Pa\n", threshold, st.mean,
+        st.std);
     return st;
   }
 
@@ -130,6 +139,7 @@ class Calibrator {
  private:
   RunConfig config_;
   std::string dir_;
+  bool quiet_;
   std::vector<Sample> samples_;
   std::vector<std::vector<double>> rows_;
 };
@@ -173,7 +183,7 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   omp_set_num_threads(opt.threads > 0 ? opt.threads : omp_get_num_procs());
   const auto t0 = std::chrono::steady_clock::now();
   const std::string dir = opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
-  Calibrator cal(config, dir);
+  Calibrator cal(config, dir, opt.quiet);
   // The YAML fragment decks include.
   const std::string frag = cb.output.empty() ? (fs::path(dir) / "material.yaml").string()
                                              : cb.output;
@@ -183,7 +193,7 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   // Step 1: radius ratio for the target ν_M (regula falsi, Illinois variant).
   const double target_nu = cb.poisson_ratio;
   const double E0 = config.beam.young_modulus > 0 ? config.beam.young_modulus : 1e11;
-  std::printf("calibrate: step 1, radius ratio for nu_M = %.4f\n", target_nu);
+  say(opt.quiet, "calibrate: step 1, radius ratio for nu_M = %.4f\n", target_nu);
   double a = cb.radius_ratio_min, b = cb.radius_ratio_max;
   Elastic ea = cal.elastic(a, E0), eb = cal.elastic(b, E0);
   double fa = ea.poisson.mean - target_nu, fb = eb.poisson.mean - target_nu;
@@ -218,15 +228,15 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   const bool nu_ok = std::abs(best.poisson.mean - target_nu) <= cb.poisson_tolerance;
   // Step 2: exact rescaling of E_μ.
   const double young = E0 * cb.young_modulus / best.young.mean;
-  std::printf("calibrate: step 2, E_mu = %.6g Pa (rescaled for E_M = %.4g Pa); check:\n", young,
-              cb.young_modulus);
+  say(opt.quiet, "calibrate: step 2, E_mu = %.6g Pa (rescaled for E_M = %.4g Pa); check:\n", young,
+      cb.young_modulus);
   const Elastic check = cal.elastic(ratio, young);
 
   // Step 3: failure threshold.
   double threshold = 0.0, slope = 0.0, intercept = 0.0;
   if (cb.failure) {
-    std::printf("calibrate: step 3, hydrostatic threshold for a %.4g Pa tensile strength\n",
-                cb.strength);
+    say(opt.quiet, "calibrate: step 3, hydrostatic threshold for a %.4g Pa tensile strength\n",
+        cb.strength);
     std::vector<double> xs, ys;
     for (std::int64_t k = 0; k < cb.threshold_count; ++k) {
       const double t = cb.threshold_min + (cb.threshold_max - cb.threshold_min) *
@@ -244,8 +254,8 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
     slope = sxy / sxx;
     intercept = sy.mean - slope * sx.mean;
     threshold = (cb.strength - intercept) / slope;
-    std::printf("calibrate: failure stress = %.4f x threshold + %.4g Pa -> threshold %.6g Pa\n",
-                slope, intercept, threshold);
+    say(opt.quiet, "calibrate: failure stress = %.4f x threshold + %.4g Pa -> threshold %.6g Pa\n",
+        slope, intercept, threshold);
   }
   std::error_code ec;
   const bool dir_is_new = !fs::exists(dir, ec);
@@ -265,6 +275,10 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   if (cb.failure) y << ", tensile strength " << cb.strength << " Pa";
   y << "\n# Measured with these values: E_M = " << check.young.mean << " +- " << check.young.std
     << " Pa, nu_M = " << check.poisson.mean << " +- " << check.poisson.std << "\n";
+  if (!nu_ok)
+    y << "# NOT CONVERGED: nu_M missed the target by more than calibrate.poisson_tolerance ("
+      << cb.poisson_tolerance << ") after " << cb.max_iterations
+      << " iterations; these values are the last iterate (granosim exited with code 4)\n";
   if (cb.failure)
     y << "# Failure fit: strength = " << slope << " x threshold + " << intercept << " Pa\n";
   y << "beam:\n  young_modulus: " << g17(young) << "\n  poisson_ratio: "
@@ -317,12 +331,13 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   s.set("calibrate.wall_time_s", wall);
   s.set("calibrate.fragment", frag);
   s.write((fs::path(dir) / "summary.yaml").string());
-  std::printf("calibrate: wrote %s (%.1f s)\n", frag.c_str(), wall);
+  say(opt.quiet, "calibrate: wrote %s (%.1f s)\n", frag.c_str(), wall);
   if (!nu_ok) {
     std::fprintf(stderr,
-                 "granosim: calibrate: nu_M did not reach the tolerance in %lld iterations\n",
+                 "granosim: calibrate: nu_M did not reach the tolerance in %lld iterations "
+                 "(the fragment says so; exit code 4)\n",
                  static_cast<long long>(cb.max_iterations));
-    return 3;
+    return 4;
   }
   return 0;
 }

@@ -13,7 +13,10 @@ namespace granosim {
 //    stiffness is proportional to E_μ); 3. optionally σ_f^hyd for the target strength from a
 //    linear fit of tensile failure stress against the threshold (paper Fig. 8).
 // Writes OUT/calibration.csv, OUT/summary.yaml and the YAML fragment (calibrate.output or
-// OUT/material.yaml). Unreachable targets and too-small samples are UserErrors.
+// OUT/material.yaml). Unreachable targets and too-small samples are UserErrors. Returns 0,
+// or 4 when ν_M missed calibrate.poisson_tolerance after calibrate.max_iterations (the
+// fragment is written with the last iterate and a "# NOT CONVERGED" line). Progress lines on
+// stdout unless opt.quiet; notes and warnings on stderr.
 int calibrate_config(const RunConfig& config, const std::string& deck_path,
                      const std::string& command_line, const RunOptions& opt);
 

@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -17,6 +18,8 @@
 #include <set>
 #include <sstream>
 
+#include "core/sample/sample.hpp"
+#include "core/state/error.hpp"
 #include "io/csv.hpp"
 #include "io/schema.hpp"
 #include "io/units.hpp"
@@ -46,8 +49,13 @@ class Errors {
     list.push_back(at.place() + ": " + (path.empty() ? "" : path + ": ") + msg);
   }
   void add_raw(std::string msg) { list.push_back(std::move(msg)); }
+  // A setting that is valid but has no effect in this deck: reported, not refused.
+  void warn(const Src& at, const std::string& path, const std::string& msg) {
+    warnings.push_back(at.place() + ": " + path + ": " + msg);
+  }
   bool empty() const { return list.empty(); }
   std::vector<std::string> list;
+  std::vector<std::string> warnings;
 };
 
 std::string join(const std::vector<std::string>& v, const char* sep) {
@@ -916,6 +924,10 @@ class Reader {
   void error_at(const Src& at, const std::string& key, const std::string& msg) const {
     e_.add(at, key, msg);
   }
+  // Key given in the deck (or an include, or --set) although `because` makes it unused.
+  void unused(const std::string& key, const std::string& why) const {
+    if (given(key)) e_.warn(where(key), key, "has no effect: " + why);
+  }
 
   // A file path key: resolved against the directory of the deck file it is written in (the
   // working directory for --set), made absolute; it must exist.
@@ -1067,6 +1079,16 @@ void map_groups(Reader& r, const Store& st, std::vector<GroupSpec>& groups) {
     const std::string p = item + ".";
     GroupSpec g;
     g.name = r.word(p + "name");
+    // A name becomes part of CSV column names (group_force:NAME → NAME_force_x_N) and of
+    // summary keys: letters, digits, '_' and '-' only.
+    const bool plain_name =
+        !g.name.empty() && std::all_of(g.name.begin(), g.name.end(), [](char ch) {
+          return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+        });
+    if (r.has(p + "name") && !plain_name)
+      r.error(p + "name", p + "name",
+              "expected a name of letters, digits, '_' and '-' (it names CSV columns), found '" +
+                  g.name + "'");
     if (r.has(p + "name")) {
       const auto [it, fresh] = seen.emplace(g.name, i);
       if (!fresh)
@@ -1134,11 +1156,31 @@ void map_groups(Reader& r, const Store& st, std::vector<GroupSpec>& groups) {
   }
 }
 
+// What the sample builder would refuse (check_sample_spec), found when the deck is read:
+// `granosim check` reports it at the place of the key the builder names, before a run has
+// started or built anything.
+void check_buildable(const Reader& r, const SampleSpec& s) {
+  if (s.source == SampleSource::file) return;  // io/sample_file checks the file when it loads
+  try {
+    check_sample_spec(s);
+  } catch (const UserError& e) {
+    const std::string msg = e.what();
+    const std::size_t colon = msg.find(": ");
+    std::string key = colon == std::string::npos ? "" : msg.substr(0, colon);
+    if (key.rfind("sample.", 0) != 0 || key.find(' ') != std::string::npos) key.clear();
+    const std::string text = key.empty() ? msg : msg.substr(colon + 2);
+    if (key.empty()) key = "sample";
+    r.error(key, key, text);  // at the key's place, or its section's when not in the deck
+  }
+}
+
 RunConfig map_config(Store& st, Errors& e) {
   Reader r(st, e);
   RunConfig c;
   c.title = r.word("title");
   map_sample(r, c.sample);
+  // Only on a deck without other errors: a key that failed to read holds no value to check.
+  if (e.list.empty()) check_buildable(r, c.sample);
 
   MaterialSpec& m = c.material;
   m.density = r.num("material.density");
@@ -1163,6 +1205,11 @@ RunConfig map_config(Store& st, Errors& e) {
     r.require("failure.hydrostatic_threshold", "failure.criterion");
   if (f.criterion == CriterionKind::rankine)
     r.require("failure.rankine_threshold", "failure.criterion");
+  // A threshold without a criterion: most likely a forgotten failure.criterion, and a run in
+  // which nothing can break.
+  if (f.criterion == CriterionKind::none && !r.given("failure.criterion"))
+    for (const char* k : {"failure.hydrostatic_threshold", "failure.rankine_threshold"})
+      r.unused(k, "failure.criterion is none (its default): nothing breaks in this run");
 
   IntegratorSpec& in = c.integrator;
   in.auto_time_step = r.word("integrator.time_step") == "auto";
@@ -1180,6 +1227,12 @@ RunConfig map_config(Store& st, Errors& e) {
             "integrator.alpha",
             "contradictory settings: integrator.damping is local, expected alpha in (0, 1), "
             "found 0");
+  if (in.damping != DampingKind::local)
+    r.unused("integrator.alpha", "it is the local damping's factor, and integrator.damping is " +
+                                     r.word("integrator.damping"));
+  if (in.damping != DampingKind::beta)
+    r.unused("integrator.beta", "it is the beta damping's factor, and integrator.damping is " +
+                                    r.word("integrator.damping"));
 
   map_groups(r, st, c.groups);
 
@@ -1196,6 +1249,9 @@ RunConfig map_config(Store& st, Errors& e) {
   sp.max_time = r.num("stop.max_time", kInfinity);
   sp.max_travel = r.num("stop.max_travel", kInfinity);
   sp.ruin_fraction = r.num("stop.ruin_fraction");
+  if (!id.enabled)
+    for (const char* k : {"stop.max_travel", "stop.ruin_fraction"})
+      r.unused(k, "it stops on the indenter's travel or load, and indenter.enabled is false");
 
   TestSpec& t = c.test;
   t.kind = pick(r.word("test.type"), {std::pair{"none", TestKind::none},
@@ -1260,6 +1316,9 @@ RunConfig map_config(Store& st, Errors& e) {
   o.field_every = r.integer("output.field_every");
   o.curves = r.strings("output.curves");
   o.fields = r.flag("output.fields");
+  if (const Value* v = r.get("output.curves"); v != nullptr && v->strings.empty())
+    r.error("output.curves", "output.curves",
+            "expected at least one column (e.g. [step, time]), found an empty list");
   if (const Value* v = r.get("output.curves")) {
     std::vector<std::string> names;
     for (const GroupSpec& g : c.groups)
@@ -1441,6 +1500,7 @@ DeckResult load_deck(const std::string& path, const std::vector<std::string>& ov
   if (!errors.empty()) throw DeckError(errors.list);
 
   DeckResult result;
+  result.warnings = errors.warnings;
   result.resolved_text = resolved_text(st);
   config.deck_text = result.resolved_text;
   result.config = std::move(config);

@@ -22,6 +22,10 @@ struct DeckResult {
   RunConfig config;
   std::string resolved_text;  // YAML of every declared key, SI numbers; also config.deck_text
   std::string source_path;
+  // Settings that are valid but have no effect here ("FILE:LINE:COL: key: has no effect:
+  // why"), e.g. a failure threshold while failure.criterion is left at none; the commands
+  // print them on stderr and go on.
+  std::vector<std::string> warnings;
 };
 
 // Loads the deck at `path`, merges its includes, applies `overrides` ("key.path=value",

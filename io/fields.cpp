@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/model/failure.hpp"
+#include "core/model/hydrostatic_criterion.hpp"
 #include "core/state/error.hpp"
 #include "io/csv.hpp"
 #include "io/hdf5_util.hpp"
@@ -120,6 +122,17 @@ void FieldWriter::Impl::write_topology(const Elements& el, const Beams& beams) {
   h5::write_dataset(g.get(), "vertices", H5T_STD_I32LE, H5T_NATIVE_INT32, vertices.data(),
                     n_elements, 0, ctx);
   have_topology = true;
+}
+
+void FieldWriter::write(const Simulation& sim) {
+  if (sim.find_stage<HydrostaticCriterion>()) {
+    write(sim.step, sim.time, sim.el, sim.beams, sim.mean_stress, sim.critical_step,
+          sim.broken_step);
+    return;
+  }
+  std::vector<double> mean_stress;
+  mean_stresses(sim, sim.config.failure.volume, mean_stress);
+  write(sim.step, sim.time, sim.el, sim.beams, mean_stress, sim.critical_step, sim.broken_step);
 }
 
 void FieldWriter::write(std::int64_t step, double time, const Elements& el, const Beams& beams,

@@ -7,7 +7,8 @@
 //   /snapshots/000123      one group per snapshot (step zero-padded to at least 6 digits,
 //                          link creation order tracked), attributes step (int64), time (s):
 //     position N×3 (m), radius N (m), velocity N×3 (m/s), orientation N×4 (w x y z),
-//     id N int64, mean_stress N (Pa; zeros when not computed), critical N uint8,
+//     id N int64, mean_stress N (Pa, tr(σ_i)/3 of paper eq. 2, with any criterion),
+//     critical N uint8,
 //     critical_step N int64 (−1: never), beams M×2 int32 (hard link to /connectivity/beams),
 //     intact M uint8, broken_step M int64 (−1: never)
 // DIR/fields.xmf (XDMF 3) is rewritten after each snapshot: a temporal collection whose
@@ -46,10 +47,12 @@ class FieldWriter {
   void write(std::int64_t step, double time, const Elements& el, const Beams& beams,
              const std::vector<double>& mean_stress, const std::vector<std::int64_t>& critical_step,
              const std::vector<std::int64_t>& broken_step);
-  void write(const Simulation& sim) {
-    write(sim.step, sim.time, sim.el, sim.beams, sim.mean_stress, sim.critical_step,
-          sim.broken_step);
-  }
+  // The snapshot of sim's state. The hydrostatic criterion forms the mean stress of every
+  // element each step (sim.mean_stress); under another criterion, or none, it is formed here
+  // from the step's beam loads and recorded contact loads with the same sums (mean_stresses,
+  // failure.volume), so that every run's snapshots carry the stress field. The contact loads
+  // are recorded when sim.compute_virial is set (the runner sets it when fields are written).
+  void write(const Simulation& sim);
   void close();  // flush and close the file; later writes are an InternalError
 
   const std::string& h5_path() const;

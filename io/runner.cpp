@@ -38,8 +38,17 @@ std::string default_out_dir(const std::string& deck_path) {
 }
 
 Sample obtain_sample(const SampleSpec& spec) {
-  if (spec.source == SampleSource::file) return load_sample(spec.file);
-  return build_sample(spec);
+  std::uint64_t seed = 0;
+  return obtain_sample(spec, seed);
+}
+
+Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed) {
+  seed = spec.seed;
+  if (spec.source != SampleSource::file) return build_sample(spec);
+  SampleFileInfo info;
+  Sample s = load_sample(spec.file, info);
+  seed = info.seed;
+  return s;
 }
 
 namespace {
@@ -48,7 +57,8 @@ namespace {
 // environment allows (OMP_THREAD_LIMIT), as reported in the run header and summary.yaml.
 // A random packing of many elements takes a while (80 000: about 15 s, 320 000: about a
 // minute on 2 cores) before anything else is printed: say so on stderr (not with --quiet).
-Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds) {
+Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds,
+                           std::uint64_t& seed) {
   const bool announce = !quiet && spec.source == SampleSource::random;
   if (announce) {
     const std::string what =
@@ -61,7 +71,7 @@ Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds) 
     std::fflush(stderr);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  Sample sample = obtain_sample(spec);
+  Sample sample = obtain_sample(spec, seed);
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sample;
 }
@@ -90,16 +100,43 @@ void make_dir(const std::string& dir) {
 }
 
 // The files a run writes, some only for some scenes (test.csv with a mechanical test, the
-// failure logs with a criterion, fields with output.fields). A rerun into the same
-// directory (out/<deck name>/ by default) removes all of them first, so that no file of an
-// earlier, different run is left beside this one's to be read as its result. Other files
-// (a sample.h5 this run may read, plots) are left alone.
-void remove_run_outputs(const std::string& dir) {
-  for (const char* name : {"curves.csv", "summary.yaml", "fields.h5", "fields.xmf", "test.csv",
-                           "critical_elements.csv", "broken_beams.csv"}) {
+// failure logs with a criterion, fields with output.fields; the sample's distributions of
+// write_distributions with every run). A rerun into the same directory (out/<deck name>/ by
+// default) removes all of them first, so that no file of an earlier, different run is left
+// beside this one's to be read as its result; so does `granosim sample`, which writes its
+// own summary.yaml and distributions there. Other files (a sample.h5 a run may read, plots)
+// are left alone. One of these names taken by a directory or a link is refused before
+// anything is removed or written: the run would fail on it later, after the earlier
+// outputs were gone. `also` names further files the command writes and replaces itself
+// (`granosim sample`: sample.h5, beam_directions.csv), checked but not removed.
+void clear_outputs(const std::string& dir, std::initializer_list<const char*> also = {}) {
+  static constexpr const char* kOutputs[] = {"curves.csv",
+                                             "summary.yaml",
+                                             "fields.h5",
+                                             "fields.xmf",
+                                             "test.csv",
+                                             "critical_elements.csv",
+                                             "broken_beams.csv",
+                                             "cardinal_histogram.csv",
+                                             "radius_histogram.csv",
+                                             "direction_histogram.csv"};
+  std::vector<fs::path> paths;
+  for (const char* name : kOutputs) paths.push_back(fs::path(dir) / name);
+  for (const char* name : also) paths.push_back(fs::path(dir) / name);
+  for (const fs::path& p : paths) {
     std::error_code ec;
-    const fs::path p = fs::path(dir) / name;
-    if (fs::is_regular_file(p, ec) && !fs::remove(p, ec))
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (ec || !fs::exists(st) || fs::is_regular_file(st)) continue;
+    throw UserError(p.string() + ": exists and is not a regular file (" +
+                    (fs::is_directory(st) ? "a directory"
+                     : fs::is_symlink(st) ? "a link"
+                                          : "special") +
+                    "); the run writes this file: remove it or choose another --out");
+  }
+  for (const fs::path& p : paths) {
+    if (std::find(also.begin(), also.end(), p.filename().string()) != also.end()) continue;
+    std::error_code ec;
+    if (fs::is_regular_file(fs::symlink_status(p, ec)) && !fs::remove(p, ec))
       throw UserError(p.string() + ": cannot remove the earlier run's output: " + ec.message());
   }
 }
@@ -150,15 +187,58 @@ void report_to_summary(Summary& s, const std::string& prefix, const SampleReport
   s.set(prefix + ".cardinal_mean", r.cardinal_mean);
   s.set(prefix + ".cardinal_min", r.cardinal_min);
   s.set(prefix + ".cardinal_max", r.cardinal_max);
+  s.set(prefix + ".cardinal_histogram", r.cardinal_histogram);  // [k]: elements with k beams
   s.set(prefix + ".fabric_deviator", r.fabric_deviator);
+  s.set(prefix + ".fabric_tensor",
+        std::vector<double>(r.fabric.data(), r.fabric.data() + 9));  // symmetric: any order
+  s.set(prefix + ".direction_density_min", r.direction_density_min);
+  s.set(prefix + ".direction_density_max", r.direction_density_max);
   s.set(prefix + ".radius_mean_m", r.radius_mean);
   s.set(prefix + ".radius_std_m", r.radius_std);
   s.set(prefix + ".radius_min_m", r.radius_min);
   s.set(prefix + ".radius_max_m", r.radius_max);
+  s.set(prefix + ".radius_histogram", r.radius_histogram);  // equal bins, min to max
   s.set(prefix + ".mean_overlap_m", r.mean_overlap);
   s.set(prefix + ".max_overlap_m", r.max_overlap);
   s.set(prefix + ".dropped_edges", r.dropped_edges);
   s.set(prefix + ".surface_fraction", r.surface_fraction);
+}
+
+// The sample's distributions as CSV, beside the run's or the sample's other outputs (the
+// issue's criteria report; scripts/plot_fabric draws them): cardinal_histogram.csv (beams,
+// elements), radius_histogram.csv (radius_lo_m, radius_hi_m, elements) and
+// direction_histogram.csv (nz_lo, nz_hi, azimuth_lo_deg, azimuth_hi_deg, beams, density; the
+// bins of SampleReport::direction_histogram, density 1 for an isotropic sample).
+void write_distributions(const std::string& dir, const SampleReport& r) {
+  std::vector<std::vector<double>> rows;
+  for (std::size_t k = 0; k < r.cardinal_histogram.size(); ++k)
+    rows.push_back({static_cast<double>(k), static_cast<double>(r.cardinal_histogram[k])});
+  write_csv_table((fs::path(dir) / "cardinal_histogram.csv").string(), {"beams", "elements"}, rows);
+  rows.clear();
+  const double bins = static_cast<double>(r.radius_histogram.size());
+  for (std::size_t k = 0; k < r.radius_histogram.size(); ++k) {
+    const double w = (r.radius_max - r.radius_min) / bins;
+    rows.push_back({r.radius_min + w * static_cast<double>(k),
+                    k + 1 == r.radius_histogram.size()
+                        ? r.radius_max
+                        : r.radius_min + w * static_cast<double>(k + 1),
+                    static_cast<double>(r.radius_histogram[k])});
+  }
+  write_csv_table((fs::path(dir) / "radius_histogram.csv").string(),
+                  {"radius_lo_m", "radius_hi_m", "elements"}, rows);
+  rows.clear();
+  const double expected = static_cast<double>(r.beams) / (kPolarBins * kAzimuthBins);
+  for (int band = 0; band < kPolarBins; ++band)
+    for (int sector = 0; sector < kAzimuthBins; ++sector) {
+      const auto count = static_cast<double>(
+          r.direction_histogram[static_cast<std::size_t>(band * kAzimuthBins + sector)]);
+      rows.push_back(
+          {static_cast<double>(band) / kPolarBins, static_cast<double>(band + 1) / kPolarBins,
+           -180.0 + 360.0 * sector / kAzimuthBins, -180.0 + 360.0 * (sector + 1) / kAzimuthBins,
+           count, expected > 0.0 ? count / expected : 0.0});
+    }
+  write_csv_table((fs::path(dir) / "direction_histogram.csv").string(),
+                  {"nz_lo", "nz_hi", "azimuth_lo_deg", "azimuth_hi_deg", "beams", "density"}, rows);
 }
 
 // The geometric criteria of a random close packing (core/sample criteria_misses); other
@@ -193,6 +273,15 @@ void print_report(std::ostream& os, const SampleReport& r) {
                 static_cast<long long>(r.cardinal_max), r.fabric_deviator, r.radius_mean,
                 r.radius_std, r.mean_overlap, static_cast<long long>(r.dropped_edges),
                 r.surface_fraction);
+  os << buf;
+  // The cardinal histogram as beams:elements, and the direction histogram's density range.
+  os << "sample: cardinal histogram";
+  for (std::size_t k = 0; k < r.cardinal_histogram.size(); ++k)
+    if (r.cardinal_histogram[k] > 0) os << " " << k << ":" << r.cardinal_histogram[k];
+  std::snprintf(buf, sizeof buf,
+                "; beam direction density %.3f..%.3f of isotropic over %d bins of equal solid "
+                "angle\n",
+                r.direction_density_min, r.direction_density_max, kPolarBins * kAzimuthBins);
   os << buf;
 }
 
@@ -274,7 +363,7 @@ void write_failure(const Simulation& sim, const std::string& dir, Summary& summa
   summary.set("failure.first_break_time_s", log.first_break_time());
   std::int64_t by_mode[4] = {0, 0, 0, 0};
   for (const auto& e : log.broken) ++by_mode[static_cast<int>(e.mode)];
-  for (int k = 0; k < 4; ++k)
+  for (int k = 1; k < 4; ++k)
     summary.set(std::string("failure.broken_by_mode.") + to_string(static_cast<BreakMode>(k)),
                 by_mode[k]);
 }
@@ -285,7 +374,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   const int threads = set_threads(opt.threads);
   // Everything that can reject the input happens before the output directory exists.
   double build_s = 0.0;
-  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s);
+  std::uint64_t seed = 0;
+  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s, seed);
   State st = assemble(sample, config.material, config.beam);
   Simulation sim(std::move(st.elements), std::move(st.beams), config);
   sim.threads = threads;
@@ -294,12 +384,18 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
 
   const std::string dir = out_dir_for(opt, deck_path);
   make_dir(dir);
-  remove_run_outputs(dir);
+  clear_outputs(dir);
   std::vector<std::string> names;
   for (const auto& c : columns) names.push_back(c.name);
+  write_distributions(dir, sample.report);
   CsvWriter curves((fs::path(dir) / "curves.csv").string(), names);
   std::unique_ptr<FieldWriter> fields;
-  if (config.output.fields) fields = std::make_unique<FieldWriter>(dir, sim);
+  if (config.output.fields) fields = std::make_unique<FieldWriter>(dir, config.deck_text, seed);
+  // The snapshots' stress field under any criterion: the stages then record their contact
+  // loads (the indenter's, the supports' reactions) for it, as for the hydrostatic criterion,
+  // and the field is that criterion's mean stress (FieldWriter::write). The forces are the
+  // same bits either way; the force loop also sums the virial (a few % of its time).
+  if (config.output.fields) sim.compute_virial = true;
 
   std::cout << "granosim " << GRANOSIM_VERSION << ": " << deck_path
             << (config.title.empty() ? "" : " (" + config.title + ")") << "\n";
@@ -338,6 +434,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("title", config.title);
   report_to_summary(summary, "sample", sample.report);
   criteria_to_summary(summary, misses);
+  summary.set("sample.seed", static_cast<std::int64_t>(seed));  // the file's, for a loaded one
   summary.set("sample.build_time_s", build_s);
   summary.set("run.time_step_s", sim.dt);
   summary.set("run.stability_estimate_s", sim.dt_stable);
@@ -417,19 +514,16 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
 int sample_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
   set_threads(opt.threads);
   double build_s = 0.0;
-  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s);
+  std::uint64_t seed = 0;
+  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s, seed);
   State st = assemble(sample, config.material, config.beam);
   const std::string dir = out_dir_for(opt, deck_path);
   make_dir(dir);
+  clear_outputs(dir, {"sample.h5", "beam_directions.csv"});  // a run's outputs would not match
   const std::string path = (fs::path(dir) / "sample.h5").string();
-  save_sample(path, sample, st.beams.ref, st.elements.orientation, config.deck_text,
-              config.sample.seed);
-  // Criteria as CSV: cardinal histogram and beam directions (for scripts/plot_fabric).
-  std::vector<std::vector<double>> hist;
-  for (std::size_t k = 0; k < sample.report.cardinal_histogram.size(); ++k)
-    hist.push_back(
-        {static_cast<double>(k), static_cast<double>(sample.report.cardinal_histogram[k])});
-  write_csv_table((fs::path(dir) / "cardinal_histogram.csv").string(), {"beams", "elements"}, hist);
+  save_sample(path, sample, st.beams.ref, st.elements.orientation, config.deck_text, seed);
+  // Criteria as CSV: the distributions, and every beam's direction (for scripts/plot_fabric).
+  write_distributions(dir, sample.report);
   std::vector<std::vector<double>> dirs;
   for (const Vec3& n : beam_directions(sample)) dirs.push_back({n.x(), n.y(), n.z()});
   write_csv_table((fs::path(dir) / "beam_directions.csv").string(), {"nx", "ny", "nz"}, dirs);

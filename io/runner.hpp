@@ -18,6 +18,9 @@ struct RunOptions {
 // The sample a deck describes: loaded from sample.file or generated (then sorted and
 // reported). Throws UserError for impossible geometry.
 Sample obtain_sample(const SampleSpec& spec);
+// The same, with the seed that made the sample: the deck's for a generated one, the one the
+// file records for a loaded one.
+Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed);
 
 // `granosim run`: returns the exit code (0, or 3 on a detected instability; the message is
 // printed). Bad input throws UserError before any file is created.

@@ -399,6 +399,7 @@ Sample load_sample(const std::string& path, SampleFileInfo& info) {
       for (int j = 0; j < 3; ++j) r.fabric(i, j) = fabric[static_cast<std::size_t>(3 * i + j)];
   }
   check_contents(s, ctx);
+  compute_histograms(s);
   return s;
 }
 

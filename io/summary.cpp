@@ -63,6 +63,7 @@ void Summary::set(const std::string& k, std::int64_t v) { leaf(k).value = v; }
 void Summary::set(const std::string& k, const std::string& v) { leaf(k).value = v; }
 void Summary::set(const std::string& k, bool v) { leaf(k).value = v; }
 void Summary::set(const std::string& k, const std::vector<double>& v) { leaf(k).value = v; }
+void Summary::set(const std::string& k, const std::vector<std::int64_t>& v) { leaf(k).value = v; }
 
 bool Summary::has(const std::string& dotted_key) const {
   const Node* n = &root_;
@@ -95,6 +96,10 @@ void emit_node(YAML::Emitter& out, const Summary::Node& node) {
             out << YAML::TrueFalseBool << v;
           } else if constexpr (std::is_same_v<T, std::string>) {
             out << YAML::DoubleQuoted << v;
+          } else if constexpr (std::is_same_v<T, std::vector<std::int64_t>>) {
+            out << YAML::Flow << YAML::BeginSeq;
+            for (std::int64_t x : v) out << x;
+            out << YAML::EndSeq;
           } else {
             out << YAML::Flow << YAML::BeginSeq;
             for (double x : v) out << yaml_double(x);

@@ -24,6 +24,7 @@ class Summary {
   void set(const std::string& dotted_key, const char* v) { set(dotted_key, std::string(v)); }
   void set(const std::string& dotted_key, bool v);
   void set(const std::string& dotted_key, const std::vector<double>& v);
+  void set(const std::string& dotted_key, const std::vector<std::int64_t>& v);
   template <std::integral T>
   requires(!std::same_as<T, bool> &&
            !std::same_as<T, std::int64_t>) void set(const std::string& dotted_key, T v) {
@@ -35,8 +36,8 @@ class Summary {
   // Written to "PATH.tmp" and renamed. UserError "PATH: cannot write ..." on failure.
   void write(const std::string& path) const;
 
-  using Value =
-      std::variant<std::monostate, double, std::int64_t, std::string, bool, std::vector<double>>;
+  using Value = std::variant<std::monostate, double, std::int64_t, std::string, bool,
+                             std::vector<double>, std::vector<std::int64_t>>;
   struct Node {
     std::string key;
     Value value;  // monostate: a map (children)

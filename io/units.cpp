@@ -42,6 +42,7 @@ const std::map<std::string, UnitDef, std::less<>>& unit_table() {
     t["rad/s"] = {Dimension::angular_velocity, 1.0, 1.0};
     t["mrad/s"] = {Dimension::angular_velocity, 1.0, 1e3};
     t["deg/s"] = {Dimension::angular_velocity, std::numbers::pi, 180.0};
+    for (const char* u : {"1/s", "/s", "s^-1"}) t[u] = {Dimension::rate, 1.0, 1.0};
     for (const char* u : {"kg/m^3", "kg/m3", "kg/m\xC2\xB3"}) t[u] = {Dimension::density, 1.0, 1.0};
     for (const char* u : {"g/cm^3", "g/cm3", "g/cm\xC2\xB3"}) t[u] = {Dimension::density, 1e3, 1.0};
     return t;
@@ -93,6 +94,8 @@ const char* dimension_name(Dimension dim) {
     case Dimension::density: return "density";
     case Dimension::angular_velocity: return "angular velocity";
     case Dimension::energy: return "energy";
+    case Dimension::rate:
+      return "rate";
   }
   return "number";
 }
@@ -108,6 +111,8 @@ const char* si_unit(Dimension dim) {
     case Dimension::density: return "kg/m^3";
     case Dimension::angular_velocity: return "rad/s";
     case Dimension::energy: return "J";
+    case Dimension::rate:
+      return "1/s";
   }
   return "";
 }

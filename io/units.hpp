@@ -10,7 +10,18 @@
 
 namespace granosim {
 
-enum class Dimension { none, length, time, velocity, pressure, force, density, angular_velocity, energy };
+enum class Dimension {
+  none,
+  length,
+  time,
+  velocity,
+  pressure,
+  force,
+  density,
+  angular_velocity,
+  energy,
+  rate,  // 1/s (a strain rate)
+};
 
 const char* dimension_name(Dimension dim);  // "length", "pressure", ...; "number" for none
 const char* si_unit(Dimension dim);         // "m", "Pa", ...; "" for none

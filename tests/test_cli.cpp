@@ -14,6 +14,7 @@
 
 #include "cli_support.hpp"
 #include "io/csv.hpp"
+#include "io/deck.hpp"
 
 namespace fs = std::filesystem;
 
@@ -140,6 +141,49 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
   CHECK(slurp(out + "/notes.txt") == "earlier\n");
   CHECK(slurp(out + "/sample.h5") == "earlier\n");
   CHECK(granosim::read_csv(out + "/curves.csv", cols).size() == 3);  // steps 0, 100, 200
+  for (const char* f :
+       {"cardinal_histogram.csv", "radius_histogram.csv", "direction_histogram.csv"})
+    CHECK(fs::exists(fs::path(out) / f));  // the sample's distributions, with every run
+
+  // A directory where a run writes a file: refused before the earlier outputs are removed.
+  fs::create_directories(fs::path(out) / "fields.h5");
+  r = run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=100 --out " +
+              out);
+  CHECK(r.code == 2);
+  CHECK_THAT(r.output,
+             Catch::Contains("fields.h5: exists and is not a regular file (a directory)"));
+  CHECK(granosim::read_csv(out + "/curves.csv", cols).size() == 3);  // the earlier run's
+}
+
+TEST_CASE("cli: the stress field is written under every criterion", "[cli][output]") {
+  // bar_pull for 300 steps (the grip pulling: the bar is stretched), one snapshot at the
+  // end. The hydrostatic criterion forms the mean stress itself; with rankine or none the
+  // field writer forms it from the same beam loads. Thresholds far above the bar's stress:
+  // nothing breaks, so the three runs have the same state and must write the same field.
+  std::vector<std::string> dirs;
+  for (const char* crit : {"none", "rankine", "hydrostatic"}) {
+    const std::string out = scratch(std::string("stress_field_") + crit);
+    const auto r = run_cli("run " + kSource +
+                           "/decks/bar_pull.yaml --quiet --set stop.max_steps=300"
+                           " --set output.field_every=300 --set failure.criterion=" +
+                           crit +
+                           " --set failure.rankine_threshold=1e15 --set "
+                           "failure.hydrostatic_threshold=1e15 --out " +
+                           out);
+    INFO(crit << ": " << r.output);
+    REQUIRE(r.code == 0);
+    dirs.push_back(out);
+  }
+  const std::string py =
+      "/usr/bin/python3 -c \"import h5py,numpy as np\n"
+      "m=[h5py.File(d+'/fields.h5','r')['snapshots/000300/mean_stress'][:] for d in ['" +
+      dirs[0] + "','" + dirs[1] + "','" + dirs[2] +
+      "']]\n"
+      "assert np.all(np.isfinite(m[0]))\n"
+      "assert np.max(np.abs(m[0]))>1e5, np.max(np.abs(m[0]))\n"
+      "assert np.array_equal(m[0],m[2]) and np.array_equal(m[1],m[2])\n"
+      "\"";
+  CHECK(std::system(py.c_str()) == 0);
 }
 
 // app/main.cpp: without a user choice, idle OpenMP threads spin briefly then sleep (set by
@@ -521,6 +565,28 @@ TEST_CASE("cli: a saved sample gives the identical run as generation", "[cli][sa
   REQUIRE(cols[5] == "base_force_y_N");
   CHECK(rows[0][3] < 1e-15 * rows[1][3]);
   CHECK(std::abs(rows[0][5]) < 1e-9 * std::abs(rows.back()[5]));
+  // The loaded sample's distributions are those of the generated one, and its provenance is
+  // the file's: the seed that made it, not the deck's (changed here).
+  for (const char* f :
+       {"cardinal_histogram.csv", "radius_histogram.csv", "direction_histogram.csv"})
+    CHECK(slurp(gen + "/" + f) == slurp(load + "/" + f));
+  const std::string reseeded = scratch("sample_reseeded");
+  auto c = run_cli("run --set sample.source=file --set sample.file=" + dir + "/sample.h5 " + deck +
+                   " --quiet --set sample.seed=99 --set stop.max_steps=10 --set output.fields=true"
+                   " --out " +
+                   reseeded);
+  INFO(c.output);  // also: a deck after a --set is the deck, not a second override
+  REQUIRE(c.code == 0);
+  const std::string seed = std::to_string(granosim::load_deck(deck).config.sample.seed);
+  CHECK_THAT(slurp(reseeded + "/summary.yaml"), Catch::Contains("  seed: " + seed + "\n"));
+  CHECK(std::system(("/usr/bin/python3 -c \"import h5py; assert int(h5py.File('" + reseeded +
+                     "/fields.h5','r')['meta'].attrs['seed'])==" + seed + "\"")
+                        .c_str()) == 0);
+  // `granosim sample` into a run's folder leaves no output of that run beside its own.
+  auto d = run_cli("sample " + deck + " --quiet --out " + gen);
+  REQUIRE(d.code == 0);
+  CHECK_FALSE(fs::exists(gen + "/curves.csv"));
+  CHECK(fs::exists(gen + "/sample.h5"));
 }
 
 // scripts/packing_profile on a cube packing: the first layer against a flat face is looser

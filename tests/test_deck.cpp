@@ -171,6 +171,9 @@ TEST_CASE("units convert deck quantities to SI", "[deck]") {
   CHECK(si("5 rad/s", Dimension::angular_velocity) == 5.0);
   CHECK(si("180 deg/s", Dimension::angular_velocity) == Approx(3.141592653589793));
   CHECK(si("3 mJ", Dimension::energy) == 3e-3);
+  CHECK(si("2000 1/s", Dimension::rate) == 2000.0);  // test.strain_rate
+  CHECK(si("1e4 /s", Dimension::rate) == 1e4);
+  CHECK(si("1e4", Dimension::rate) == 1e4);
   CHECK(si("-4.5e3", Dimension::length) == -4500.0);  // a bare number is SI
   CHECK(si("0.25", Dimension::none) == 0.25);
 
@@ -373,6 +376,35 @@ TEST_CASE("schema text lists every declared key with its default", "[deck]") {
   CHECK(find_key("boundary[].face") != nullptr);
   CHECK(find_key("boundary.face") == nullptr);
   CHECK(is_section("sample.list"));
+}
+
+TEST_CASE("settings without effect are warned about, at their place", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const std::string deck = std::string(kMinimal) +
+                           "failure:\n"
+                           "  hydrostatic_threshold: 64 MPa\n"
+                           "integrator:\n"
+                           "  damping: none\n"
+                           "  alpha: 0.5\n"
+                           "stop:\n"
+                           "  max_travel: 1 um\n";
+  const fs::path p = write_file(dir, "unused.yaml", deck);
+  const DeckResult r = load_deck(p.string());
+  INFO([&] {
+    std::string all;
+    for (const auto& w : r.warnings) all += w + "\n";
+    return all;
+  }());
+  REQUIRE(r.warnings.size() == 3);
+  CHECK(any_contains(r.warnings,
+                     "unused.yaml:8:26: failure.hydrostatic_threshold: has no effect: "
+                     "failure.criterion is none (its default)"));
+  CHECK(any_contains(r.warnings, "unused.yaml:11:10: integrator.alpha: has no effect"));
+  CHECK(any_contains(r.warnings, "unused.yaml:13:15: stop.max_travel: has no effect"));
+  // Given where they act, or a criterion chosen (none included): no warning.
+  const DeckResult ok = load_deck(
+      p.string(), {"failure.criterion=none", "integrator.damping=local", "indenter.enabled=true"});
+  CHECK(ok.warnings.empty());
 }
 
 TEST_CASE("a missing deck file is a user error", "[deck]") {

@@ -302,7 +302,7 @@ TEST_CASE("failure: the threshold itself breaks, the next double above does not"
   CHECK(log.critical[0].mean_stress == ms);
   REQUIRE(log.broken.size() == 1);  // the shared beam is broken and recorded once
   CHECK(log.broken[0].beam == 0);
-  CHECK(log.broken[0].mode == BreakMode::critical_element);
+  CHECK(log.broken[0].mode == BreakMode::tension);  // the beam's load: axial only
   CHECK(log.broken[0].criterion == CriterionKind::hydrostatic);
   CHECK(log.broken[0].midpoint.x() == Approx(0.5 * a * (1 + eps)));
   CHECK(log.first_break_step() == 0);
@@ -693,7 +693,21 @@ TEST_CASE("failure: an sc bar pulled to failure records consistent events", "[fa
   REQUIRE(rows.size() == log.broken.size());
   CHECK(rows[0].size() == broken_beam_columns().size());
   CHECK(rows[0][8] == 1.0);  // criterion hydrostatic
-  CHECK(rows[0][9] == 0.0);  // mode critical element
+  // Mode: the dominant load of each beam broken with its critical elements; the bar's axial
+  // beams (along the pull) carry tension.
+  std::size_t axial = 0;
+  for (std::size_t k = 0; k < log.broken.size(); ++k) {
+    CHECK(rows[k][9] >= 1.0);
+    CHECK(rows[k][9] <= 3.0);
+    const std::size_t b = static_cast<std::size_t>(log.broken[k].beam);
+    const Vec3 d = sim.position0[static_cast<std::size_t>(sim.beams.second[b])] -
+                   sim.position0[static_cast<std::size_t>(sim.beams.first[b])];
+    if (std::abs(d.x()) > 0.9 * d.norm()) {
+      ++axial;
+      CHECK(log.broken[k].mode == BreakMode::tension);
+    }
+  }
+  CHECK(axial > 0);
 }
 
 TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[failure][output]") {

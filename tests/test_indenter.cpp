@@ -347,6 +347,30 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
     CHECK(g.angle_spread_deg < 1e-7);
     CHECK(g.length == Approx(l).epsilon(1e-9));
     CHECK(g.surface_diameter == Approx(d).epsilon(1e-9));
+    CHECK(g.length_spread < 1e-9 * l);
+    CHECK(g.surface_diameter_spread < 1e-9 * d);
+  }
+  SECTION("sectors of two lengths and diameters: the spreads") {
+    // Even sectors from a cone of length 8 um and surface diameter 13.5 um, odd ones from
+    // one of 6 um and 11.5 um: each spread is the sample standard deviation of four values
+    // 1 um above and four 1 um below the mean, sqrt(8 / 7) um.
+    const auto a = cone_points(axis, top, 30.0, d, l, 0.0, 0.0, 8, 1);
+    const auto b = cone_points(axis, top, 30.0, d - 2e-6, l - 2e-6, 0.0, 0.0, 8, 2);
+    const auto sector = [&](const Vec3& p) {
+      const double phi = std::atan2(p.z() - axis.z(), p.x() - axis.x());
+      return static_cast<int>(std::floor((phi + kPi) / (2.0 * kPi) * 8.0));
+    };
+    std::vector<Vec3> pts;
+    for (const Vec3& p : a)
+      if (sector(p) % 2 == 0) pts.push_back(p);
+    for (const Vec3& p : b)
+      if (sector(p) % 2 == 1) pts.push_back(p);
+    const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
+    CHECK(g.sectors_used == 8);
+    CHECK(g.angle_spread_deg < 1e-7);
+    CHECK(g.length == Approx(l - 1e-6).epsilon(1e-9));
+    CHECK(g.length_spread == Approx(std::sqrt(8.0 / 7.0) * 1e-6).epsilon(1e-6));
+    CHECK(g.surface_diameter_spread == Approx(std::sqrt(8.0 / 7.0) * 1e-6).epsilon(1e-6));
   }
   SECTION("noise and 15 % outliers") {
     for (double angle : {30.0, 22.0, 40.0}) {
@@ -360,6 +384,8 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
       CHECK(g.angle_spread_deg < 0.5);
       CHECK(g.length == Approx(l).epsilon(0.02));
       CHECK(g.surface_diameter == Approx(d).epsilon(0.01));
+      CHECK(g.length_spread < 0.05 * l);
+      CHECK(g.surface_diameter_spread < 0.02 * d);
       // The flank points below the surface layer (one element diameter), about 5 % lost to
       // the noise across that depth or to the outliers' pull.
       int flank = 0;
@@ -407,6 +433,8 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
     const ConeGeometry g = measure_cone({Vec3(1e-6, 0, 0)}, Vec3::Zero(), 0.0, 0.0, r, 8);
     CHECK(g.sectors_used == 0);
     CHECK(std::isnan(g.angle_deg));
+    CHECK(std::isnan(g.length_spread));
+    CHECK(std::isnan(g.surface_diameter_spread));
   }
 }
 

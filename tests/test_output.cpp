@@ -621,6 +621,7 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   s.set("performance.beams", std::size_t{7});  // size_t → int64
   s.set("performance.dt_s", 3e-11);
   s.set("results.curve", std::vector<double>{0.1, 1e-300, -2.5});
+  s.set("results.counts", std::vector<std::int64_t>{0, 7, 1234567890123});
   s.set("results.nothing", std::numeric_limits<double>::quiet_NaN());
   s.set("results.E_M_Pa", 73e9);  // replaced in place
   CHECK(s.has("results.critical.load_N"));
@@ -643,6 +644,8 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   CHECK(y["performance"]["steps"].as<std::int64_t>() == 100000);
   CHECK(y["performance"]["beams"].as<std::int64_t>() == 7);
   CHECK(y["results"]["curve"].as<std::vector<double>>() == std::vector<double>{0.1, 1e-300, -2.5});
+  CHECK(y["results"]["counts"].as<std::vector<std::int64_t>>() ==
+        std::vector<std::int64_t>{0, 7, 1234567890123});
   CHECK(std::isnan(y["results"]["nothing"].as<double>()));
   CHECK(y["performance"]["dt_s"].as<double>() == 3e-11);
   // Doubles keep a point, so that YAML 1.1 readers (PyYAML) read them as floats: its float
@@ -652,14 +655,15 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   CHECK_THAT(text, Catch::Contains("dt_s: 3.0e-11\n"));
   CHECK_THAT(text, Catch::Contains("1.0e-300"));
   CHECK_THAT(text, Catch::Contains("wall_s: 12.0\n"));
+  CHECK_THAT(text, Catch::Contains("counts: [0, 7, 1234567890123]\n"));  // integers stay so
 
   // Insertion order of the top-level and nested keys.
   std::vector<std::string> top, results;
   for (const auto& kv : y) top.push_back(kv.first.as<std::string>());
   for (const auto& kv : y["results"]) results.push_back(kv.first.as<std::string>());
   CHECK(top == std::vector<std::string>{"title", "results", "performance"});
-  CHECK(results ==
-        std::vector<std::string>{"E_M_Pa", "nu_M", "critical", "flags", "curve", "nothing"});
+  CHECK(results == std::vector<std::string>{"E_M_Pa", "nu_M", "critical", "flags", "curve",
+                                            "counts", "nothing"});
 
   CHECK_THROWS_AS(s.write(dir.file("no/such/dir/summary.yaml")), UserError);
 }

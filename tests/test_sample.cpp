@@ -2,6 +2,7 @@
 // and the geometric criteria of the report.
 #include <omp.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -9,9 +10,13 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <numbers>
+#include <random>
 #include <string>
 
+#include "core/integrate/simulation.hpp"
 #include "core/sample/sample.hpp"
+#include "core/scene/assemble.hpp"
 #include "core/state/error.hpp"
 
 using namespace granosim;
@@ -168,6 +173,12 @@ TEST_CASE("list sample keeps given beams and checks them", "[sample]") {
   spec.list_beams = {};
   spec.list_radii = {1e-6, 1e-6};
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.elements"));
+  // Two elements at one place (a beam between them would have no direction).
+  spec.list_positions = {Vec3(0, 0, 0), Vec3(2e-6, 0, 0), Vec3(2e-6, 0, 0)};
+  spec.list_radii = {1e-6, 1e-6, 1e-6};
+  spec.list_beams = {{0, 1}, {1, 2}};
+  CHECK_THROWS_WITH(build_sample(spec),
+                    Contains("sample.list.elements: elements 1 and 2 are at the same position"));
   spec.list_radii = {1e-6, -1e-6, 1e-6};
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.elements"));
 }
@@ -366,6 +377,102 @@ TEST_CASE("random packing of 10 000 elements: fraction, overlap, cardinal, isotr
   CHECK(c.report.cardinal_min >= 1);
   CHECK(c.report.fabric_deviator < 0.05);
   CHECK(c.report.dropped_edges == 0);
+}
+
+TEST_CASE("random packing of 10 000 elements: radius and direction histograms", "[sample]") {
+  const Sample& s = random_10k();
+  const SampleReport& r = s.report;
+  // Radii: uniform on r̄(1 ± 0.25), so about 1000 elements in each of the 10 bins.
+  REQUIRE(r.radius_histogram.size() == static_cast<std::size_t>(kRadiusBins));
+  std::int64_t total = 0;
+  for (std::int64_t k : r.radius_histogram) {
+    total += k;
+    CHECK(k > 850);  // binomial: 1000 ± 30 (one standard deviation)
+    CHECK(k < 1150);
+  }
+  CHECK(total == r.elements);
+  // Directions: every beam in one bin, the bins' densities near the isotropic 1.
+  REQUIRE(r.direction_histogram.size() == static_cast<std::size_t>(kPolarBins * kAzimuthBins));
+  std::int64_t beams = 0;
+  for (std::int64_t k : r.direction_histogram) beams += k;
+  CHECK(beams == r.beams);
+  INFO("direction density " << r.direction_density_min << " .. " << r.direction_density_max);
+  // Measured 0.864 .. 1.185: binomial noise (about 970 beams a bin, ±3 %) and the layering
+  // along the box faces, whose beams lie in the faces' planes.
+  CHECK(r.direction_density_min > 0.8);
+  CHECK(r.direction_density_max < 1.25);
+  // A sample of equal radii has one radius bin; a lattice's beams fill a few direction bins.
+  SampleSpec spec = box_spec(6 * kSpacing, 6 * kSpacing, 6 * kSpacing);
+  spec.spacing = kSpacing;
+  Sample lat = build_lattice(spec);
+  bond_cutoff(lat, 1.05);
+  compute_report(lat);
+  CHECK(lat.report.radius_histogram == std::vector<std::int64_t>{lat.report.elements});
+  CHECK(lat.report.radius_std == 0.0);  // no round-off where all radii are equal
+  const auto filled =
+      std::count_if(lat.report.direction_histogram.begin(), lat.report.direction_histogram.end(),
+                    [](std::int64_t k) { return k > 0; });
+  CHECK(filled == 3);  // the sc lattice's x, y and z beams
+  CHECK(lat.report.direction_density_min == 0.0);
+}
+
+TEST_CASE("random packing of 10 000 elements: spatial order of the elements", "[sample]") {
+  // Sorted along a Morton curve: consecutive elements are near each other in space and the
+  // two ends of a beam near each other in memory. Measured: a mean step of 2.9 r̄ between
+  // consecutive elements (27 r̄ in a random order) and a mean beam span of 280 elements of
+  // 10 000 (a random order: a third of the array); the curve's jumps between its large cells
+  // make the span's mean.
+  const Sample& s = random_10k();
+  const std::size_t n = s.size();
+  const auto mean_step = [&](const std::vector<std::size_t>& order) {
+    double sum = 0.0;
+    for (std::size_t k = 1; k < n; ++k)
+      sum += (s.position[order[k]] - s.position[order[k - 1]]).norm();
+    return sum / static_cast<double>(n - 1);
+  };
+  std::vector<std::size_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = k;
+  const double sorted_step = mean_step(order);
+  std::mt19937_64 g(3);
+  std::shuffle(order.begin(), order.end(), g);
+  const double shuffled_step = mean_step(order);
+  double span = 0.0;
+  for (const auto& b : s.bonds) span += static_cast<double>(b[1] - b[0]);
+  span /= static_cast<double>(s.bonds.size());
+  INFO("mean step " << sorted_step / s.report.radius_mean << " r (shuffled "
+                    << shuffled_step / s.report.radius_mean << " r), mean beam span " << span);
+  CHECK(sorted_step < 4.0 * s.report.radius_mean);
+  CHECK(shuffled_step > 5.0 * sorted_step);
+  CHECK(span < 0.05 * static_cast<double>(n));
+}
+
+TEST_CASE("random Delaunay sample starts stress-free: no force or torque at step 0", "[sample]") {
+  // The assembled sample with the calibrated silica beams: every beam's reference is its
+  // initial chord, so the first force evaluation gives zero loads up to round-off (the
+  // kernel's chord length against the reference's, a few ulp: a strain of 1e-15).
+  const Sample& s = random_10k();
+  MaterialSpec mat;
+  mat.density = 2200.0;
+  BeamSpec beam;
+  beam.young_modulus = 72.5e9;
+  beam.poisson_ratio = 0.17;
+  beam.radius_ratio = 0.5;
+  State st = assemble(s, mat, beam);
+  RunConfig c;
+  c.material = mat;
+  c.beam = beam;
+  Simulation sim(std::move(st.elements), std::move(st.beams), c);
+  sim.compute_forces();
+  const double r = beam.radius_ratio * s.report.radius_mean;
+  const double axial = beam.young_modulus * std::numbers::pi * r * r;  // EA, N
+  double f_max = 0.0, t_max = 0.0;
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    f_max = std::max(f_max, sim.el.force[i].norm());
+    t_max = std::max(t_max, sim.el.torque[i].norm());
+  }
+  INFO("max |f| " << f_max << " N, max |T| " << t_max << " N m, EA " << axial << " N");
+  CHECK(f_max < 1e-12 * axial);
+  CHECK(t_max < 1e-12 * axial * s.report.radius_mean);
 }
 
 TEST_CASE("contact and Delaunay cardinal numbers of a 3000-element packing", "[sample]") {

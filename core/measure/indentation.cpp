@@ -24,6 +24,18 @@ double median(std::vector<double> v) {
   return 0.5 * (lo + hi);
 }
 
+// Sample standard deviation (n − 1); 0 for one value, NaN for none.
+double sample_std(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  if (v.size() == 1) return 0.0;
+  const double n = static_cast<double>(v.size());
+  double mean = 0.0;
+  for (double a : v) mean += a / n;
+  double var = 0.0;
+  for (double a : v) var += (a - mean) * (a - mean);
+  return std::sqrt(var / (n - 1.0));
+}
+
 struct Line {
   double intercept = kNaN;  // depth at ρ = 0
   double slope = kNaN;      // d depth / d ρ
@@ -214,28 +226,28 @@ ConeGeometry measure_cone(const std::vector<Vec3>& points, Vec3 axis_point, doub
   // the axis fills its (ρ, depth) plane with points) gives a fit of that system, not of the
   // flank; the median ignores up to half such sectors. The spread is the standard deviation
   // over all sectors, so such sectors still show in it.
-  const double na = static_cast<double>(angles.size());
-  double mean = 0.0;
-  for (double a : angles) mean += a / na;
-  double var = 0.0;
-  for (double a : angles) var += (a - mean) * (a - mean);
   g.angle_deg = median(angles);
-  g.angle_spread_deg = angles.size() > 1 ? std::sqrt(var / (na - 1.0)) : 0.0;
+  g.angle_spread_deg = sample_std(angles);
   g.length = median(lengths);
+  g.length_spread = sample_std(lengths);
   const double median_slope = std::tan(g.angle_deg * std::numbers::pi / 180.0);
 
   // Surface diameter: points within one element diameter of the surface, carried along their
   // sector's flank (or the median flank for a sector without a fit) up to depth 0.
-  std::vector<double> surface;
+  std::vector<double> surface, sector_diameters;
   for (std::size_t k = 0; k < ns; ++k) {
     const double b = std::isfinite(slope[k]) ? slope[k] : median_slope;
+    std::vector<double> own;
     for (std::size_t i = 0; i < rho[k].size(); ++i) {
       const double dep = depth[k][i];
       if (dep > surface_layer) continue;
-      surface.push_back(b > 0.0 ? rho[k][i] - dep / b : rho[k][i]);
+      own.push_back(b > 0.0 ? rho[k][i] - dep / b : rho[k][i]);
     }
+    surface.insert(surface.end(), own.begin(), own.end());
+    if (own.size() >= 3) sector_diameters.push_back(2.0 * median(std::move(own)));
   }
   if (!surface.empty()) g.surface_diameter = 2.0 * median(std::move(surface));
+  g.surface_diameter_spread = sample_std(sector_diameters);
   return g;
 }
 
@@ -321,7 +333,9 @@ std::vector<IndentationFigure> indentation_figures(const Simulation& sim,
     f.push_back({name + ".angle_deg", g.angle_deg, false});
     f.push_back({name + ".angle_spread_deg", g.angle_spread_deg, false});
     f.push_back({name + ".length_m", g.length, false});
+    f.push_back({name + ".length_spread_m", g.length_spread, false});
     f.push_back({name + ".surface_diameter_m", g.surface_diameter, false});
+    f.push_back({name + ".surface_diameter_spread_m", g.surface_diameter_spread, false});
   };
   if (end.reached) {
     cone_at("cone_at_critical_load_end", end.step);

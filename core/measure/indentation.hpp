@@ -66,7 +66,9 @@ struct ConeGeometry {
   double angle_deg = std::numeric_limits<double>::quiet_NaN();         // flank to free surface
   double angle_spread_deg = std::numeric_limits<double>::quiet_NaN();  // std over sectors
   double length = std::numeric_limits<double>::quiet_NaN();            // m, along the flank
+  double length_spread = std::numeric_limits<double>::quiet_NaN();     // m, std over sectors
   double surface_diameter = std::numeric_limits<double>::quiet_NaN();  // m
+  double surface_diameter_spread = std::numeric_limits<double>::quiet_NaN();  // m, see below
   std::size_t points_used = 0;  // outside the contact zone (the fit's input)
   std::size_t inliers = 0;      // kept by the robust fits, all sectors
   int sectors_used = 0;         // sectors with a fit
@@ -85,10 +87,13 @@ struct ConeGeometry {
 // last inlier before the first gap of more than 4 element diameters between inliers (beyond
 // it lie other cracks the line happens to cross). angle and length are the medians over the
 // sectors (a sector crossed by another crack system, e.g. a median crack through the axis,
-// then cannot move them); spread = the sample standard deviation of the sector angles.
+// then cannot move them); the spreads are the sample standard deviations of the sector
+// angles and lengths.
 // Surface diameter = 2 × median, over the points within one element diameter of the surface,
 // of their ρ carried along their sector's flank to depth 0 (ρ − depth/b): this removes the
-// bias of the element centres lying half an element below the surface.
+// bias of the element centres lying half an element below the surface. Its spread: the
+// sample standard deviation of the sectors' own diameters (2 × the median of each sector's
+// carried ρ, sectors with at least 3 such points; 0 with one such sector, NaN with none).
 ConeGeometry measure_cone(const std::vector<Vec3>& points, Vec3 axis_point, double top_y,
                           double contact_radius, double element_radius, int sectors);
 

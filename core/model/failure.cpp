@@ -12,7 +12,6 @@ namespace granosim {
 
 const char* to_string(BreakMode mode) {
   switch (mode) {
-    case BreakMode::critical_element: return "critical_element";
     case BreakMode::tension: return "tension";
     case BreakMode::bending: return "bending";
     case BreakMode::torsion: return "torsion";

@@ -21,12 +21,15 @@
 
 namespace granosim {
 
-// Why a beam broke. The numeric value is the `mode` column of broken_beams.csv.
+// Which load dominated a beam when it broke: the largest term of its Rankine stress (eq. 1),
+// whichever criterion broke it (rankine: the beam itself; hydrostatic: one of its elements
+// became critical). The numeric value is the `mode` column of broken_beams.csv (0 is
+// unused: it meant "critical element" before the hydrostatic breaks were classified too;
+// the criterion column tells which criterion broke the beam).
 enum class BreakMode : std::uint8_t {
-  critical_element = 0,  // hydrostatic: one of its elements became critical
-  tension = 1,           // rankine, |N/A| was the largest term
-  bending = 2,           // rankine, r·max(|M1|, |M2|)/I was the largest term
-  torsion = 3,           // rankine, r|Mt|/J was the largest term
+  tension = 1,  // |N/A| was the largest term (axial: tension or compression)
+  bending = 2,  // r·max(|M1|, |M2|)/I was the largest term
+  torsion = 3,  // r|Mt|/J was the largest term
 };
 const char* to_string(BreakMode mode);
 const char* to_string(CriterionKind kind);

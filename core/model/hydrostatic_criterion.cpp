@@ -2,9 +2,27 @@
 
 #include <algorithm>
 
+#include "core/model/rankine_criterion.hpp"
 #include "core/state/error.hpp"
 
 namespace granosim {
+
+namespace {
+
+// Which load dominated beam b when it broke (the largest term of its Rankine stress, eq. 1:
+// axial, bending or torsion), for the record: the hydrostatic criterion breaks every beam of
+// a critical element whatever its load.
+BreakMode dominant_load(const Simulation& sim, std::size_t b) {
+  const auto& bm = sim.beams;
+  const Vec3 d = sim.el.position[static_cast<std::size_t>(bm.second[b])] -
+                 sim.el.position[static_cast<std::size_t>(bm.first[b])];
+  const BeamEndLoads& ld = bm.load[b];
+  return rankine_stress(internal_loads(d / d.norm(), ld.force1, ld.torque1, ld.torque2),
+                        bm.ref[b].radius)
+      .mode;
+}
+
+}  // namespace
 
 HydrostaticCriterion::HydrostaticCriterion(double threshold, StressVolume volume)
     : threshold_(threshold), volume_(volume) {
@@ -60,7 +78,7 @@ void HydrostaticCriterion::after_forces(Simulation& sim) {
       // The larger mean stress of the two ends: independent of which end was visited first.
       const double s = std::max(ms[static_cast<std::size_t>(sim.beams.first[b])],
                                 ms[static_cast<std::size_t>(sim.beams.second[b])]);
-      break_beam(sim, inc.beam[k], BreakMode::critical_element, s);
+      break_beam(sim, inc.beam[k], dominant_load(sim, b), s);
     }
   }
   // This step's beam events in increasing beam index.

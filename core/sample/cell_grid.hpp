@@ -152,6 +152,14 @@ double shape_min_extent(const ShapeSpec& shape);
 // (a lower bound of 1 kB per element; a run of a Delaunay sample takes about 2 kB).
 void check_memory_for(double count, const std::string& key);
 
+// A random packing's element count and mean radius (m), after the checks of its parameters
+// (rcp_packing.cpp; build_random's first step, also run alone by check_sample_spec).
+struct RandomPlan {
+  std::size_t count = 0;
+  double mean_radius = 0.0;
+};
+RandomPlan plan_random(const SampleSpec& spec);
+
 // Largest element of a non-empty vector.
 inline double max_of(const std::vector<double>& v) {
   return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());

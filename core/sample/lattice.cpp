@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <tuple>
+#include <vector>
 
 #include "core/sample/cell_grid.hpp"
 #include "core/sample/sample.hpp"
@@ -37,9 +39,8 @@ Vec3 lattice_steps(LatticeKind kind, double a) {
   return {a, a * std::sqrt(2.0 / 3.0), a * std::sqrt(3.0) / 2.0};
 }
 
-}  // namespace
-
-Sample build_lattice(const SampleSpec& spec) {
+// The lattice's checks before it is built (shape, spacing, element count, memory).
+void check_lattice(const SampleSpec& spec) {
   validate_shape(spec.shape);
   const ShapeSpec& shape = spec.shape;
   const double a = spec.spacing;
@@ -49,7 +50,6 @@ Sample build_lattice(const SampleSpec& spec) {
     os << "sample.spacing: lattice spacing must be positive, found " << a;
     throw UserError(os.str());
   }
-  const double r = 0.5 * a;
   const double cell_volume =
       spec.lattice == LatticeKind::sc ? a * a * a : a * a * a / std::sqrt(2.0);
   const double estimate = shape.volume() / cell_volume;
@@ -59,6 +59,31 @@ Sample build_lattice(const SampleSpec& spec) {
     throw UserError(os.str());
   }
   detail::check_memory_for(estimate, "sample.spacing");
+}
+
+// The bonding parameters (a bad one should not wait for a packing).
+void check_bonding(const SampleSpec& spec) {
+  if (spec.source == SampleSource::list && !spec.list_beams.empty()) return;  // given beams
+  std::ostringstream os;
+  if (spec.bonding == BondingKind::cutoff &&
+      !(spec.bond_cutoff > 0.0 && std::isfinite(spec.bond_cutoff))) {
+    os << "sample.bond_cutoff: factor must be positive, found " << spec.bond_cutoff;
+    throw UserError(os.str());
+  }
+  if (spec.bonding == BondingKind::delaunay &&
+      !(spec.hull_edge_factor > 0.0 && std::isfinite(spec.hull_edge_factor))) {
+    os << "sample.hull_edge_factor: factor must be positive, found " << spec.hull_edge_factor;
+    throw UserError(os.str());
+  }
+}
+
+}  // namespace
+
+Sample build_lattice(const SampleSpec& spec) {
+  check_lattice(spec);
+  const ShapeSpec& shape = spec.shape;
+  const double a = spec.spacing;
+  const double r = 0.5 * a;
 
   // Origin: one lattice point at distance r from the lower faces (box), or on the axis at
   // x = r (cylinder); the kept set is centred afterwards.
@@ -87,6 +112,8 @@ Sample build_lattice(const SampleSpec& spec) {
         pmax = pmax.cwiseMax(p);
       }
   if (s.position.empty()) {
+    std::ostringstream os;
+    os.precision(6);
     os << "sample.spacing: lattice spacing " << a << " m is larger than the " << shape_name(shape)
        << " (smallest extent " << detail::shape_min_extent(shape) << " m): no element fits";
     throw UserError(os.str());
@@ -124,6 +151,24 @@ Sample build_list(const SampleSpec& spec) {
     const double ri = spec.list_radii[i];
     if (!(ri > 0.0) || !std::isfinite(ri)) {
       os << "sample.list.elements: element " << i << " radius must be positive, found " << ri;
+      throw UserError(os.str());
+    }
+  }
+  {
+    // Two elements at one place have no beam direction between them, and no meaning.
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    const auto key = [&](std::size_t i) {
+      const Vec3& p = spec.list_positions[i];
+      return std::tuple(p.x(), p.y(), p.z(), i);
+    };
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+    for (std::size_t k = 1; k < n; ++k) {
+      const std::size_t a = order[k - 1], b = order[k];
+      if (spec.list_positions[a] != spec.list_positions[b]) continue;
+      os << "sample.list.elements: elements " << std::min(a, b) << " and " << std::max(a, b)
+         << " are at the same position " << detail::format_vec(spec.list_positions[a]);
       throw UserError(os.str());
     }
   }
@@ -167,22 +212,17 @@ void bond_cutoff(Sample& s, double factor) {
   s.report.dropped_edges = 0;
 }
 
+void check_sample_spec(const SampleSpec& spec) {
+  check_bonding(spec);
+  if (spec.source == SampleSource::lattice) check_lattice(spec);
+  if (spec.source == SampleSource::random) detail::plan_random(spec);
+  if (spec.source == SampleSource::list) build_list(spec);  // a deck's list: small and quick
+}
+
 Sample build_sample(const SampleSpec& spec) {
   // Bonding parameters first: a bad one should not wait for a packing.
+  check_bonding(spec);
   const bool given_beams = spec.source == SampleSource::list && !spec.list_beams.empty();
-  if (!given_beams) {
-    std::ostringstream os;
-    if (spec.bonding == BondingKind::cutoff &&
-        !(spec.bond_cutoff > 0.0 && std::isfinite(spec.bond_cutoff))) {
-      os << "sample.bond_cutoff: factor must be positive, found " << spec.bond_cutoff;
-      throw UserError(os.str());
-    }
-    if (spec.bonding == BondingKind::delaunay &&
-        !(spec.hull_edge_factor > 0.0 && std::isfinite(spec.hull_edge_factor))) {
-      os << "sample.hull_edge_factor: factor must be positive, found " << spec.hull_edge_factor;
-      throw UserError(os.str());
-    }
-  }
   Sample s;
   switch (spec.source) {
     case SampleSource::lattice:

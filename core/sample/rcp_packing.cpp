@@ -449,7 +449,9 @@ Vec3 random_point(const ShapeSpec& shape, double r, std::mt19937_64& g) {
 
 }  // namespace
 
-Sample build_random(const SampleSpec& spec) {
+namespace detail {
+
+RandomPlan plan_random(const SampleSpec& spec) {
   validate_shape(spec.shape);
   const ShapeSpec& shape = spec.shape;
   const double volume = shape.volume();
@@ -501,8 +503,19 @@ Sample build_random(const SampleSpec& spec) {
        << " elements are more than the 2e8 supported";
     throw UserError(os.str());
   }
-  detail::check_memory_for(count, spec.elements > 0 ? "sample.elements" : "sample.mean_radius");
-  const auto n = static_cast<std::size_t>(count);
+  check_memory_for(count, spec.elements > 0 ? "sample.elements" : "sample.mean_radius");
+  return {static_cast<std::size_t>(count), mean_radius};
+}
+
+}  // namespace detail
+
+Sample build_random(const SampleSpec& spec) {
+  const detail::RandomPlan plan = detail::plan_random(spec);
+  const std::size_t n = plan.count;
+  const double mean_radius = plan.mean_radius;
+  const double phi = spec.volume_fraction;
+  const double disp = spec.radius_dispersion;
+  const ShapeSpec& shape = spec.shape;
 
   // Radii (units of r̄), rescaled so that the volume fraction is exactly the target.
   std::mt19937_64 gen(spec.seed);

@@ -112,6 +112,43 @@ std::vector<Vec3> beam_directions(const Sample& s) {
   return dirs;
 }
 
+void compute_histograms(Sample& s) {
+  SampleReport& r = s.report;
+  r.radius_histogram.clear();
+  r.direction_histogram.clear();
+  r.direction_density_min = r.direction_density_max = 0.0;
+  if (s.size() == 0) return;
+  const auto [rmin, rmax] = std::minmax_element(s.radius.begin(), s.radius.end());
+  const double width = *rmax - *rmin;
+  const int bins = width > 0.0 ? kRadiusBins : 1;
+  r.radius_histogram.assign(static_cast<std::size_t>(bins), 0);
+  for (double ri : s.radius) {
+    const int k = width > 0.0 ? static_cast<int>((ri - *rmin) / width * bins) : 0;
+    ++r.radius_histogram[static_cast<std::size_t>(std::clamp(k, 0, bins - 1))];
+  }
+  r.direction_histogram.assign(static_cast<std::size_t>(kPolarBins * kAzimuthBins), 0);
+  for (const Vec3& d : beam_directions(s)) {
+    if (d.squaredNorm() == 0.0) continue;
+    // Undirected: n and −n are one direction. On the equator (n_z = 0) the fold keeps the
+    // half with n_y > 0 (or n_x > 0 on the x axis), so that a lattice's ±x beams share a bin.
+    const bool flip =
+        d.z() < 0.0 || (d.z() == 0.0 && (d.y() < 0.0 || (d.y() == 0.0 && d.x() < 0.0)));
+    const Vec3 n = flip ? Vec3(-d) : d;
+    const int band = std::min(static_cast<int>(n.z() * kPolarBins), kPolarBins - 1);
+    const double az = (std::atan2(n.y(), n.x()) + std::numbers::pi) / (2.0 * std::numbers::pi);
+    const int sector = std::min(static_cast<int>(az * kAzimuthBins), kAzimuthBins - 1);
+    ++r.direction_histogram[static_cast<std::size_t>(band * kAzimuthBins + sector)];
+  }
+  if (!s.bonds.empty()) {
+    const double expected =
+        static_cast<double>(s.bonds.size()) / static_cast<double>(kPolarBins * kAzimuthBins);
+    const auto [lo, hi] =
+        std::minmax_element(r.direction_histogram.begin(), r.direction_histogram.end());
+    r.direction_density_min = static_cast<double>(*lo) / expected;
+    r.direction_density_max = static_cast<double>(*hi) / expected;
+  }
+}
+
 void compute_report(Sample& s) {
   SampleReport& r = s.report;
   const std::size_t n = s.size();
@@ -124,19 +161,26 @@ void compute_report(Sample& s) {
   if (n == 0) return;
 
   // Radii and volume fraction.
-  double sum = 0.0, sum2 = 0.0, volume = 0.0;
+  double sum = 0.0, volume = 0.0;
   r.radius_min = s.radius[0];
   r.radius_max = s.radius[0];
   for (double ri : s.radius) {
     sum += ri;
-    sum2 += ri * ri;
     volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
     r.radius_min = std::min(r.radius_min, ri);
     r.radius_max = std::max(r.radius_max, ri);
   }
   const double dn = static_cast<double>(n);
   r.radius_mean = sum / dn;
-  r.radius_std = std::sqrt(std::max(0.0, sum2 / dn - r.radius_mean * r.radius_mean));
+  // Spread from the deviations to the first radius: exact (zero) for equal radii, where
+  // sum2/n − mean² leaves round-off (1e-13 of the radius for a lattice), and without its
+  // cancellation for narrow distributions.
+  double dev = 0.0, dev2 = 0.0;
+  for (double ri : s.radius) {
+    dev += ri - s.radius[0];
+    dev2 += (ri - s.radius[0]) * (ri - s.radius[0]);
+  }
+  r.radius_std = std::sqrt(std::max(0.0, dev2 / dn - (dev / dn) * (dev / dn)));
   const double shape_volume = s.shape.volume();
   r.volume_fraction = shape_volume > 0.0 ? volume / shape_volume : 0.0;
 
@@ -160,6 +204,8 @@ void compute_report(Sample& s) {
     r.fabric = fabric / static_cast<double>(s.bonds.size());
     r.fabric_deviator = (r.fabric - Mat3::Identity() / 3.0).norm();
   }
+
+  compute_histograms(s);
 
   // Overlaps of all touching pairs (bonded or not).
   const auto touching = detail::find_pairs(s.position, 2.0 * r.radius_max,

@@ -13,6 +13,10 @@ namespace granosim {
 
 // Geometric criteria of a discrete domain (paper section 2.2): fineness, volume fraction,
 // cardinal number, isotropy.
+constexpr int kRadiusBins = 10;
+constexpr int kPolarBins = 6;
+constexpr int kAzimuthBins = 12;
+
 struct SampleReport {
   std::int64_t elements = 0;
   std::int64_t beams = 0;
@@ -24,6 +28,16 @@ struct SampleReport {
   Mat3 fabric = Mat3::Zero();      // ⟨n⊗n⟩ over beams
   double fabric_deviator = 0.0;    // ‖fabric − I/3‖ (Frobenius)
   double radius_mean = 0.0, radius_min = 0.0, radius_max = 0.0, radius_std = 0.0;  // m
+  // Radius distribution: elements in kRadiusBins equal bins from radius_min to radius_max
+  // (one bin when all radii are equal).
+  std::vector<std::int64_t> radius_histogram;
+  // Direction histogram (paper Fig. 3): beam directions, undirected (folded to n_z ≥ 0), in
+  // kPolarBins bands of equal solid angle (equal steps of n_z, the cosine of the angle to
+  // +z) times kAzimuthBins sectors of atan2(n_y, n_x) from −180°; beams per bin, band-major
+  // (bin = band × kAzimuthBins + sector). Density = count over the isotropic expectation
+  // beams / bins: its range shows the anisotropy the fabric tensor averages out.
+  std::vector<std::int64_t> direction_histogram;
+  double direction_density_min = 0.0, direction_density_max = 0.0;
   double mean_overlap = 0.0;       // m, mean overlap of touching pairs (random packings)
   double max_overlap = 0.0;        // m
   std::int64_t dropped_edges = 0;  // delaunay edges dropped by the length factor
@@ -58,11 +72,20 @@ void bond_delaunay(Sample& s, double hull_edge_factor);  // CGAL, the only CGAL 
 // Builder + bonding as the spec says (not for source = file: io/ loads those).
 Sample build_sample(const SampleSpec& spec);
 
+// The checks build_sample makes before it builds anything (bonding parameters; the lattice's
+// spacing and size; the random packing's volume fraction, dispersion, element count against
+// the shape, memory), without building: throws the same UserError ("sample.KEY: ..."), so
+// that a deck check finds them (io/deck names the key's place in the deck).
+void check_sample_spec(const SampleSpec& spec);
+
 // Reorder elements along a Morton (Z-order) curve; bonds are remapped and re-sorted.
 void sort_spatially(Sample& s);
 
 // Fill s.report from the sample as it is (report.dropped_edges is kept: bond_delaunay sets it).
 void compute_report(Sample& s);
+// Only the report's radius and direction histograms (part of compute_report; a sample file
+// stores the other criteria, these are formed again when it is loaded).
+void compute_histograms(Sample& s);
 
 // The geometric criteria a random close packing must meet (DESIGN.md 3.1): volume fraction
 // within kFractionTolerance of the target and mean overlap of touching pairs below
