@@ -61,7 +61,9 @@ class Calibrator {
       say(quiet_, "calibrate: building sample %lld/%lld (seed %llu)\n",
           static_cast<long long>(k + 1), static_cast<long long>(cb.seeds),
           static_cast<unsigned long long>(spec.seed));
-      samples_.push_back(obtain_sample(spec));
+      std::uint64_t seed = spec.seed;
+      samples_.push_back(obtain_sample(spec, seed));
+      seeds_.push_back(seed);
       if (spec.source == SampleSource::file) break;  // one file: one sample
     }
     const auto n = samples_.front().report.elements;
@@ -111,12 +113,16 @@ class Calibrator {
     c.failure.hydrostatic_threshold = threshold;
     c.test.method = LoadingMethod::loading;
     std::vector<double> s;
-    for (const auto& smp : samples_) {
-      const TestResult r = run_mechanical_test(smp, c);
+    for (std::size_t k = 0; k < samples_.size(); ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const TestResult r = run_mechanical_test(samples_[k], c);
       if (!r.failed)
         throw UserError("test.max_strain: a failure run reached max_strain " +
                         std::to_string(c.test.max_strain) + " without failing; raise it");
       s.push_back(r.peak_stress);
+      failure_rows_.push_back(
+          {threshold, static_cast<double>(seeds_[k]), r.peak_stress,
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
     }
     const Stat st = stat(s);
     rows_.push_back({static_cast<double>(rows_.size()), ratio, young, 0, 0, 0, 0, threshold,
@@ -132,7 +138,14 @@ class Calibrator {
                      "young_modulus_std_Pa", "poisson_ratio", "poisson_ratio_std",
                      "hydrostatic_threshold_Pa", "failure_stress_Pa", "failure_stress_std_Pa"},
                     rows_);
+    if (!failure_rows_.empty())
+      write_csv_table((fs::path(dir_) / "calibration_failure.csv").string(),
+                      {"hydrostatic_threshold_Pa", "seed", "failure_stress_Pa", "wall_time_s"},
+                      failure_rows_);
   }
+  // Failure runs: (threshold, seed, failure stress, wall time) per sample and threshold.
+  const std::vector<std::vector<double>>& failure_rows() const { return failure_rows_; }
+  const std::vector<std::uint64_t>& seeds() const { return seeds_; }
   std::size_t samples() const { return samples_.size(); }
   std::int64_t elements() const { return samples_.front().report.elements; }
 
@@ -141,8 +154,41 @@ class Calibrator {
   std::string dir_;
   bool quiet_;
   std::vector<Sample> samples_;
+  std::vector<std::uint64_t> seeds_;
   std::vector<std::vector<double>> rows_;
+  std::vector<std::vector<double>> failure_rows_;
 };
+
+struct Line {
+  double slope = 0.0, intercept = 0.0, r2 = 0.0;
+};
+
+// Least-squares line y = slope x + intercept, with its coefficient of determination.
+Line fit_line(const std::vector<double>& xs, const std::vector<double>& ys) {
+  const Stat sx = stat(xs), sy = stat(ys);
+  double sxy = 0.0, sxx = 0.0, syy = 0.0;
+  for (std::size_t k = 0; k < xs.size(); ++k) {
+    sxy += (xs[k] - sx.mean) * (ys[k] - sy.mean);
+    sxx += (xs[k] - sx.mean) * (xs[k] - sx.mean);
+    syy += (ys[k] - sy.mean) * (ys[k] - sy.mean);
+  }
+  Line l;
+  l.slope = sxy / sxx;
+  l.intercept = sy.mean - l.slope * sx.mean;
+  l.r2 = syy > 0.0 ? sxy * sxy / (sxx * syy) : 1.0;
+  return l;
+}
+
+// A fragment's text without its failure part (the comment block that starts with
+// "# Failure calibration" and the `failure:` section, which this command writes last).
+std::string without_failure_section(std::istream& in) {
+  std::string out, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("# Failure calibration", 0) == 0 || line.rfind("failure:", 0) == 0) break;
+    out += line + "\n";
+  }
+  return out;
+}
 
 std::string g17(double v) {
   char b[64];
@@ -190,50 +236,63 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   check_target(dir, true, "--out");
   if (!cb.output.empty()) check_target(frag, false, "calibrate.output");
 
-  // Step 1: radius ratio for the target ν_M (regula falsi, Illinois variant).
+  // Steps 1–2, or the deck's beam parameters as they are (calibrate.elastic: false).
   const double target_nu = cb.poisson_ratio;
-  const double E0 = config.beam.young_modulus > 0 ? config.beam.young_modulus : 1e11;
-  say(opt.quiet, "calibrate: step 1, radius ratio for nu_M = %.4f\n", target_nu);
-  double a = cb.radius_ratio_min, b = cb.radius_ratio_max;
-  Elastic ea = cal.elastic(a, E0), eb = cal.elastic(b, E0);
-  double fa = ea.poisson.mean - target_nu, fb = eb.poisson.mean - target_nu;
-  if (fa * fb > 0.0) {
-    std::ostringstream os;
-    os << "calibrate.poisson_ratio: the target " << target_nu
-       << " is outside what the beams give with this sample: nu_M = " << ea.poisson.mean
-       << " at radius ratio " << a << " and " << eb.poisson.mean << " at " << b
-       << " (widen calibrate.radius_ratio_min/max or change the target)";
-    throw UserError(os.str());
-  }
-  double ratio = 0.0;
-  Elastic best;
-  int side = 0;
-  for (std::int64_t it = 0; it < cb.max_iterations; ++it) {
-    ratio = (a * fb - b * fa) / (fb - fa);
-    best = cal.elastic(ratio, E0);
-    const double f = best.poisson.mean - target_nu;
-    if (std::abs(f) <= cb.poisson_tolerance) break;
-    if (f * fb > 0.0) {
-      b = ratio;
-      fb = f;
-      if (side == -1) fa *= 0.5;
-      side = -1;
-    } else {
-      a = ratio;
-      fa = f;
-      if (side == 1) fb *= 0.5;
-      side = 1;
+  double ratio = config.beam.radius_ratio, young = config.beam.young_modulus;
+  bool nu_ok = true;
+  Elastic check;
+  if (cb.elastic) {
+    // Step 1: radius ratio for the target ν_M (regula falsi, Illinois variant).
+    const double E0 = config.beam.young_modulus > 0 ? config.beam.young_modulus : 1e11;
+    say(opt.quiet, "calibrate: step 1, radius ratio for nu_M = %.4f\n", target_nu);
+    double a = cb.radius_ratio_min, b = cb.radius_ratio_max;
+    Elastic ea = cal.elastic(a, E0), eb = cal.elastic(b, E0);
+    double fa = ea.poisson.mean - target_nu, fb = eb.poisson.mean - target_nu;
+    if (fa * fb > 0.0) {
+      std::ostringstream os;
+      os << "calibrate.poisson_ratio: the target " << target_nu
+         << " is outside what the beams give with this sample: nu_M = " << ea.poisson.mean
+         << " at radius ratio " << a << " and " << eb.poisson.mean << " at " << b
+         << " (widen calibrate.radius_ratio_min/max or change the target)";
+      throw UserError(os.str());
     }
+    Elastic best;
+    int side = 0;
+    for (std::int64_t it = 0; it < cb.max_iterations; ++it) {
+      ratio = (a * fb - b * fa) / (fb - fa);
+      best = cal.elastic(ratio, E0);
+      const double f = best.poisson.mean - target_nu;
+      if (std::abs(f) <= cb.poisson_tolerance) break;
+      if (f * fb > 0.0) {
+        b = ratio;
+        fb = f;
+        if (side == -1) fa *= 0.5;
+        side = -1;
+      } else {
+        a = ratio;
+        fa = f;
+        if (side == 1) fb *= 0.5;
+        side = 1;
+      }
+    }
+    nu_ok = std::abs(best.poisson.mean - target_nu) <= cb.poisson_tolerance;
+    // Step 2: exact rescaling of E_μ.
+    young = E0 * cb.young_modulus / best.young.mean;
+    say(opt.quiet, "calibrate: step 2, E_mu = %.6g Pa (rescaled for E_M = %.4g Pa); check:\n",
+        young, cb.young_modulus);
+    check = cal.elastic(ratio, young);
+  } else {
+    say(opt.quiet,
+        "calibrate: beam parameters of the deck (calibrate.elastic: false): radius_ratio %.6g, "
+        "E_mu %.6g Pa\n",
+        ratio, young);
   }
-  const bool nu_ok = std::abs(best.poisson.mean - target_nu) <= cb.poisson_tolerance;
-  // Step 2: exact rescaling of E_μ.
-  const double young = E0 * cb.young_modulus / best.young.mean;
-  say(opt.quiet, "calibrate: step 2, E_mu = %.6g Pa (rescaled for E_M = %.4g Pa); check:\n", young,
-      cb.young_modulus);
-  const Elastic check = cal.elastic(ratio, young);
 
-  // Step 3: failure threshold.
-  double threshold = 0.0, slope = 0.0, intercept = 0.0;
+  // Step 3: failure threshold. The line is fitted to the mean failure stress at each
+  // threshold (every sample runs every threshold, so this is the least-squares line of all
+  // the runs); R² and the spread of the per-sample solutions describe the scatter.
+  double threshold = 0.0, slope = 0.0, intercept = 0.0, r2 = 0.0;
+  Stat per_sample;
   if (cb.failure) {
     say(opt.quiet, "calibrate: step 3, hydrostatic threshold for a %.4g Pa tensile strength\n",
         cb.strength);
@@ -245,47 +304,108 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
       xs.push_back(t);
       ys.push_back(cal.strength(ratio, young, t).mean);
     }
-    const Stat sx = stat(xs), sy = stat(ys);
-    double sxy = 0.0, sxx = 0.0;
-    for (std::size_t k = 0; k < xs.size(); ++k) {
-      sxy += (xs[k] - sx.mean) * (ys[k] - sy.mean);
-      sxx += (xs[k] - sx.mean) * (xs[k] - sx.mean);
-    }
-    slope = sxy / sxx;
-    intercept = sy.mean - slope * sx.mean;
+    const Line line = fit_line(xs, ys);
+    slope = line.slope;
+    intercept = line.intercept;
     threshold = (cb.strength - intercept) / slope;
-    say(opt.quiet, "calibrate: failure stress = %.4f x threshold + %.4g Pa -> threshold %.6g Pa\n",
-        slope, intercept, threshold);
+    std::vector<double> all_x, all_y, solutions;
+    for (const auto& row : cal.failure_rows()) {
+      all_x.push_back(row[0]);
+      all_y.push_back(row[2]);
+    }
+    r2 = fit_line(all_x, all_y).r2;
+    for (const std::uint64_t seed : cal.seeds()) {
+      std::vector<double> sx, sy;
+      for (const auto& row : cal.failure_rows())
+        if (row[1] == static_cast<double>(seed)) {
+          sx.push_back(row[0]);
+          sy.push_back(row[2]);
+        }
+      const Line l = fit_line(sx, sy);
+      solutions.push_back((cb.strength - l.intercept) / l.slope);
+    }
+    per_sample = stat(solutions);
+    say(opt.quiet,
+        "calibrate: failure stress = %.4f x threshold + %.4g Pa (R^2 %.4f) -> threshold %.6g Pa "
+        "(per-sample solutions %.4g +- %.3g Pa)\n",
+        slope, intercept, r2, threshold, per_sample.mean, per_sample.std);
   }
-  std::error_code ec;
-  const bool dir_is_new = !fs::exists(dir, ec);
-  fs::create_directories(dir, ec);
-  if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::ostringstream y;
   const std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-  y << "# Calibrated micro parameters (granosim " << GRANOSIM_VERSION << ", " << date << ").\n"
-    << "# Made by: " << command_line << "\n"
-    << "# " << cal.samples() << " samples of " << cal.elements() << " elements; targets E_M = "
-    << cb.young_modulus << " Pa, nu_M = " << target_nu;
-  if (cb.failure) y << ", tensile strength " << cb.strength << " Pa";
-  y << "\n# Measured with these values: E_M = " << check.young.mean << " +- " << check.young.std
-    << " Pa, nu_M = " << check.poisson.mean << " +- " << check.poisson.std << "\n";
-  if (!nu_ok)
-    y << "# NOT CONVERGED: nu_M missed the target by more than calibrate.poisson_tolerance ("
-      << cb.poisson_tolerance << ") after " << cb.max_iterations
-      << " iterations; these values are the last iterate (granosim exited with code 4)\n";
-  if (cb.failure)
-    y << "# Failure fit: strength = " << slope << " x threshold + " << intercept << " Pa\n";
-  y << "beam:\n  young_modulus: " << g17(young) << "\n  poisson_ratio: "
-    << g17(config.beam.poisson_ratio) << "\n  radius_ratio: " << g17(ratio) << "\n";
-  if (cb.failure)
-    y << "failure:\n  criterion: hydrostatic\n  hydrostatic_threshold: " << g17(threshold)
-      << "\n";
+  if (cb.elastic) {
+    y << "# Calibrated micro parameters (granosim " << GRANOSIM_VERSION << ", " << date << ").\n"
+      << "# Made by: " << command_line << "\n"
+      << "# " << cal.samples() << " samples of " << cal.elements()
+      << " elements; targets E_M = " << cb.young_modulus << " Pa, nu_M = " << target_nu
+      << "\n# Measured with these values: E_M = " << check.young.mean << " +- " << check.young.std
+      << " Pa, nu_M = " << check.poisson.mean << " +- " << check.poisson.std << "\n";
+    if (!nu_ok)
+      y << "# NOT CONVERGED: nu_M missed the target by more than calibrate.poisson_tolerance ("
+        << cb.poisson_tolerance << ") after " << cb.max_iterations
+        << " iterations; these values are the last iterate (granosim exited with code 4)\n";
+    y << "beam:\n  young_modulus: " << g17(young)
+      << "\n  poisson_ratio: " << g17(config.beam.poisson_ratio)
+      << "\n  radius_ratio: " << g17(ratio) << "\n";
+  } else {
+    // The beam part as it stands in the fragment (its own calibration's record), or the
+    // deck's values when there is no fragment yet.
+    std::ifstream in(frag);
+    std::string kept = in ? without_failure_section(in) : "";
+    if (!kept.empty() && (kept.find("  young_modulus: " + g17(young) + "\n") == std::string::npos ||
+                          kept.find("  radius_ratio: " + g17(ratio) + "\n") == std::string::npos))
+      throw UserError("calibrate.output: " + frag +
+                      ": its beam section is not the deck's beam parameters that the failure "
+                      "runs used (radius_ratio " +
+                      g17(ratio) + ", young_modulus " + g17(young) +
+                      "); write the failure calibration into another fragment, or calibrate "
+                      "the elastic part first");
+    if (kept.empty())
+      kept = "# Beam parameters as given by " + deck_path + " (calibrate.elastic: false).\n" +
+             "beam:\n  young_modulus: " + g17(young) +
+             "\n  poisson_ratio: " + g17(config.beam.poisson_ratio) +
+             "\n  radius_ratio: " + g17(ratio) + "\n";
+    y << kept;
+  }
+  if (cb.failure) {
+    char line[512];
+    std::string thresholds;
+    for (std::int64_t k = 0; k < cb.threshold_count; ++k) {
+      const double t = cb.threshold_min + (cb.threshold_max - cb.threshold_min) *
+                                              static_cast<double>(k) /
+                                              static_cast<double>(cb.threshold_count - 1);
+      std::snprintf(line, sizeof line, "%s%g", k ? ", " : "", t / 1e6);
+      thresholds += line;
+    }
+    y << "# Failure calibration (paper section 5, Fig. 8; granosim " << GRANOSIM_VERSION << ", "
+      << date << "), made by:\n#   " << command_line << "\n";
+    std::snprintf(line, sizeof line,
+                  "# tensile runs to failure (strain rate %g /s) on %zu samples of %lld elements "
+                  "(seeds %llu-%llu) at thresholds %s MPa:\n",
+                  config.test.strain_rate, cal.samples(), static_cast<long long>(cal.elements()),
+                  static_cast<unsigned long long>(cal.seeds().front()),
+                  static_cast<unsigned long long>(cal.seeds().back()), thresholds.c_str());
+    y << line;
+    std::snprintf(line, sizeof line,
+                  "# strength = %.4f x threshold + %.3f MPa (R^2 %.3f), solved for %g MPa; "
+                  "per-sample spread of the solution %.2f MPa.\n",
+                  slope, intercept / 1e6, r2, cb.strength / 1e6, per_sample.std / 1e6);
+    y << line
+      << "# Element stress sigma_i = 1/(2 Omega_i) sum sym(r x f), Omega_i = sphere volume /\n"
+         "# volume fraction (failure.volume: fraction): its volume average is the macroscopic\n"
+         "# stress, so tr(sigma_i)/3 averages sigma/3 in uniaxial tension. The paper's 64 MPa\n"
+         "# belongs to its own convention for Omega_i and eq. 2: not comparable number for "
+         "number.\n";
+    std::snprintf(line, sizeof line, "%.6g", threshold);
+    y << "failure:\n  criterion: hydrostatic\n  hydrostatic_threshold: " << line << "\n";
+  }
+  std::error_code ec;
+  const bool dir_is_new = !fs::exists(dir, ec);
+  fs::create_directories(dir, ec);
+  if (ec) throw UserError(dir + ": cannot create output directory: " + ec.message());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The fragment first: if it cannot be written, no other output is left behind.
   const auto fail = [&](const std::string& what) {
     if (dir_is_new) fs::remove_all(dir, ec);
@@ -318,15 +438,20 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   s.set("calibrate.elements", cal.elements());
   s.set("calibrate.radius_ratio", ratio);
   s.set("calibrate.beam_young_modulus_Pa", young);
-  s.set("calibrate.young_modulus_Pa", check.young.mean);
-  s.set("calibrate.young_modulus_std_Pa", check.young.std);
-  s.set("calibrate.poisson_ratio", check.poisson.mean);
-  s.set("calibrate.poisson_ratio_std", check.poisson.std);
-  s.set("calibrate.poisson_converged", nu_ok);
+  s.set("calibrate.elastic", cb.elastic);
+  if (cb.elastic) {
+    s.set("calibrate.young_modulus_Pa", check.young.mean);
+    s.set("calibrate.young_modulus_std_Pa", check.young.std);
+    s.set("calibrate.poisson_ratio", check.poisson.mean);
+    s.set("calibrate.poisson_ratio_std", check.poisson.std);
+    s.set("calibrate.poisson_converged", nu_ok);
+  }
   if (cb.failure) {
     s.set("calibrate.hydrostatic_threshold_Pa", threshold);
     s.set("calibrate.failure_slope", slope);
     s.set("calibrate.failure_intercept_Pa", intercept);
+    s.set("calibrate.failure_r2", r2);
+    s.set("calibrate.threshold_per_sample_std_Pa", per_sample.std);
   }
   s.set("calibrate.wall_time_s", wall);
   s.set("calibrate.fragment", frag);

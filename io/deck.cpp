@@ -929,6 +929,16 @@ class Reader {
     if (given(key)) e_.warn(where(key), key, "has no effect: " + why);
   }
 
+  // A path to write: resolved like existing_file, but it need not exist.
+  std::string output_path(const std::string& p) const {
+    const Value* v = get(p);
+    if (v == nullptr || v->word.empty()) return "";
+    fs::path base;
+    if (v->src.line > 0) base = fs::path(v->src.file).parent_path();
+    std::error_code ec;
+    return fs::absolute(base / v->word, ec).lexically_normal().string();
+  }
+
   // A file path key: resolved against the directory of the deck file it is written in (the
   // working directory for --set), made absolute; it must exist.
   std::string existing_file(const std::string& p) {
@@ -1299,11 +1309,16 @@ RunConfig map_config(Store& st, Errors& e) {
   cb.radius_ratio_max = r.num("calibrate.radius_ratio_max");
   cb.poisson_tolerance = r.num("calibrate.poisson_tolerance");
   cb.max_iterations = r.integer("calibrate.max_iterations");
+  cb.elastic = r.flag("calibrate.elastic", true);
   cb.failure = r.flag("calibrate.failure");
+  if (!cb.elastic && !cb.failure)
+    r.error("calibrate.elastic", "calibrate.elastic",
+            "contradictory settings: calibrate.elastic and calibrate.failure are both false, "
+            "nothing to calibrate");
   cb.threshold_min = r.num("calibrate.threshold_min");
   cb.threshold_max = r.num("calibrate.threshold_max");
   cb.threshold_count = r.integer("calibrate.threshold_count");
-  cb.output = r.word("calibrate.output");
+  cb.output = r.output_path("calibrate.output");
   if (cb.radius_ratio_min >= cb.radius_ratio_max)
     r.error("calibrate.radius_ratio_max", "calibrate.radius_ratio_max",
             "contradictory settings: expected radius_ratio_max > radius_ratio_min");

@@ -210,6 +210,9 @@ const KeyDecl kKeys[] = {
      "absolute tolerance on the mean nu_M"},
     {"calibrate.max_iterations", K::integer, D::none, "12", "[1, 100]",
      "maximum radius-ratio iterations"},
+    {"calibrate.elastic", K::boolean, D::none, "true", "",
+     "steps 1-2: fit beam.radius_ratio and beam.young_modulus (false: keep the deck's and run "
+     "only the failure step)"},
     {"calibrate.failure", K::boolean, D::none, "false", "",
      "also calibrate the hydrostatic failure threshold (tensile runs to failure)"},
     {"calibrate.threshold_min", K::number, D::pressure, "40e6", "(0, inf)",
@@ -219,7 +222,8 @@ const KeyDecl kKeys[] = {
     {"calibrate.threshold_count", K::integer, D::none, "3", "[2, 20]",
      "failure step: number of trial thresholds (evenly spaced)"},
     {"calibrate.output", K::string, D::none, "(none)", "",
-     "YAML fragment written by calibrate (default OUT/material.yaml)"},
+     "YAML fragment written by calibrate (default OUT/material.yaml); a relative path is "
+     "relative to the deck file that gives it (to the working directory with --set)"},
     {"output.curve_every", K::integer, D::none, "100", "[1, inf)", "steps between CSV curve rows"},
     {"output.field_every", K::integer, D::none, "0", "[0, inf)",
      "steps between HDF5 snapshots (0: first and last only)"},

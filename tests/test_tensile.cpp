@@ -7,9 +7,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <catch2/catch.hpp>
-
-#include "cli_support.hpp"
-#include "support.hpp"
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,9 +15,12 @@
 #include <string>
 #include <vector>
 
+#include "cli_support.hpp"
 #include "core/sample/sample.hpp"
 #include "core/scene/mechanical_test.hpp"
+#include "io/csv.hpp"
 #include "io/deck.hpp"
+#include "support.hpp"
 
 namespace fs = std::filesystem;
 using namespace granosim;
@@ -203,6 +203,77 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
     CHECK_THAT(r.output, Catch::Contains("contradictory"));
     CHECK_THAT(r.output, Catch::Contains("test.type"));
     CHECK_FALSE(fs::exists(out));
+  }
+}
+
+TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold (CI size)",
+          "[tensile][cli]") {
+  // The two commands that made decks/materials/silica.yaml, on small samples (one seed):
+  // granosim calibrate on decks/tensile_elastic.yaml (steps 1-2) and on
+  // decks/calibrate_failure.yaml (step 3 alone, into a copy of the fragment).
+  SECTION("elastic: radius ratio for nu_M, E_mu rescaled for E_M") {
+    const std::string out = scratch("calibrate_elastic");
+    const Cli r = run_cli("calibrate " + kDeck +
+                          " --set sample.elements=1000 --set calibrate.seeds=1"
+                          " --set calibrate.radius_ratio_min=0.6"
+                          " --set calibrate.radius_ratio_max=0.8 --threads 2 --quiet --out " +
+                          out);
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.output, !Catch::Contains("calibrate: step"));  // --quiet
+    const YAML::Node s = YAML::LoadFile(out + "/summary.yaml")["calibrate"];
+    CHECK(s["poisson_converged"].as<bool>());
+    CHECK(s["poisson_ratio"].as<double>() == Approx(0.17).margin(0.002));  // the tolerance
+    // E_mu is rescaled exactly; the check run measures it back within the relaxation's
+    // equilibrium tolerance.
+    CHECK(s["young_modulus_Pa"].as<double>() == Approx(72.5e9).epsilon(1e-3));
+    const YAML::Node m = YAML::LoadFile(out + "/material.yaml")["beam"];
+    CHECK(m["radius_ratio"].as<double>() == s["radius_ratio"].as<double>());
+    CHECK(m["young_modulus"].as<double>() == s["beam_young_modulus_Pa"].as<double>());
+  }
+  SECTION("failure: the threshold for 50 MPa, written into the fragment, beam part kept") {
+    const std::string out = scratch("calibrate_failure");
+    const std::string frag = scratch("calibrate_failure_fragment.yaml");
+    fs::copy_file(kSource + "/decks/materials/silica.yaml", frag);
+    const auto beam_part = [](const std::string& path) {
+      std::ifstream in(path);
+      std::string text, line;
+      while (std::getline(in, line) && line.rfind("# Failure calibration", 0) != 0)
+        text += line + "\n";
+      return text;
+    };
+    const std::string before = beam_part(frag);
+    const Cli r = run_cli("calibrate " + kSource +
+                          "/decks/calibrate_failure.yaml --set sample.elements=2000"
+                          " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
+                          " --set calibrate.output=" +
+                          frag + " --threads 2 --quiet --out " + out);
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    CHECK(beam_part(frag) == before);
+    const YAML::Node s = YAML::LoadFile(out + "/summary.yaml")["calibrate"];
+    const double threshold = YAML::LoadFile(frag)["failure"]["hydrostatic_threshold"].as<double>();
+    CHECK(threshold == Approx(s["hydrostatic_threshold_Pa"].as<double>()).epsilon(1e-5));
+    CHECK(threshold > 24e6);  // bracketed by the trial thresholds
+    CHECK(threshold < 36e6);
+    CHECK(s["failure_slope"].as<double>() * s["hydrostatic_threshold_Pa"].as<double>() +
+              s["failure_intercept_Pa"].as<double>() ==
+          Approx(50e6));
+    std::vector<std::string> cols;
+    const auto rows = read_csv(out + "/calibration_failure.csv", cols);
+    CHECK(rows.size() == 2);  // 2 thresholds x 1 sample
+    CHECK(cols[2] == "failure_stress_Pa");
+    // A fragment whose beam part is not the deck's beam is refused, and left as it was.
+    std::ofstream(frag) << "beam:\n  young_modulus: 1e11\n  radius_ratio: 0.5\n";
+    const Cli bad =
+        run_cli("calibrate " + kSource +
+                "/decks/calibrate_failure.yaml --set sample.elements=2000"
+                " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
+                " --set calibrate.output=" +
+                frag + " --threads 2 --quiet --out " + scratch("calibrate_failure_bad"));
+    CHECK(bad.code == 2);
+    CHECK_THAT(bad.output, Catch::Contains("is not the deck's beam parameters"));
+    CHECK(beam_part(frag) == "beam:\n  young_modulus: 1e11\n  radius_ratio: 0.5\n");
   }
 }
 

@@ -181,6 +181,7 @@ struct CalibrateSpec {
   double radius_ratio_max = 1.5;
   double poisson_tolerance = 0.002;  // absolute, on the mean ν_M
   std::int64_t max_iterations = 12;
+  bool elastic = true;               // steps 1–2 (radius ratio, E_μ); false: the deck's beam
   bool failure = false;              // also calibrate σ_f^hyd
   double threshold_min = 40e6;       // Pa, failure runs at thresholds in [min, max]
   double threshold_max = 90e6;

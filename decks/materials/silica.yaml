@@ -6,10 +6,10 @@ beam:
   young_modulus: 80188740238.371964
   poisson_ratio: 0.29999999999999999
   radius_ratio: 0.70887663963423209
-# Failure calibration (paper section 5, Fig. 8), made by:
-#   scripts/validate_table1 --calibrate --cal-seeds 1,2,3,4 --thresholds 24,28,32,36 --elements 10000
-# decks/tensile.yaml to failure (strain rate 1e4 /s) on 4 samples of 10000 elements (seeds 1,2,3,4) at thresholds 24,28,32,36 MPa:
-# strength = 1.4494 x threshold + 1.132 MPa (R^2 0.988), solved for 50 MPa; per-sample spread of the solution 0.54 MPa.
+# Failure calibration (paper section 5, Fig. 8; granosim 0.1.0, 2026-12-14), made by:
+#   granosim calibrate decks/calibrate_failure.yaml --threads 2
+# tensile runs to failure (strain rate 10000 /s) on 4 samples of 10000 elements (seeds 1-4) at thresholds 24, 28, 32, 36 MPa:
+# strength = 1.4494 x threshold + 1.132 MPa (R^2 0.988), solved for 50 MPa; per-sample spread of the solution 0.62 MPa.
 # Element stress sigma_i = 1/(2 Omega_i) sum sym(r x f), Omega_i = sphere volume /
 # volume fraction (failure.volume: fraction): its volume average is the macroscopic
 # stress, so tr(sigma_i)/3 averages sigma/3 in uniaxial tension. The paper's 64 MPa
