@@ -207,7 +207,7 @@ void report_to_summary(Summary& s, const std::string& prefix, const SampleReport
 // The sample's distributions as CSV, beside the run's or the sample's other outputs (the
 // issue's criteria report; scripts/plot_fabric draws them): cardinal_histogram.csv (beams,
 // elements), radius_histogram.csv (radius_lo_m, radius_hi_m, elements) and
-// direction_histogram.csv (nz_lo, nz_hi, azimuth_lo_deg, azimuth_hi_deg, beams, density; the
+// direction_histogram.csv (ny_lo, ny_hi, azimuth_lo_deg, azimuth_hi_deg, beams, density; the
 // bins of SampleReport::direction_histogram, density 1 for an isotropic sample).
 void write_distributions(const std::string& dir, const SampleReport& r) {
   std::vector<std::vector<double>> rows;
@@ -238,7 +238,7 @@ void write_distributions(const std::string& dir, const SampleReport& r) {
            count, expected > 0.0 ? count / expected : 0.0});
     }
   write_csv_table((fs::path(dir) / "direction_histogram.csv").string(),
-                  {"nz_lo", "nz_hi", "azimuth_lo_deg", "azimuth_hi_deg", "beams", "density"}, rows);
+                  {"ny_lo", "ny_hi", "azimuth_lo_deg", "azimuth_hi_deg", "beams", "density"}, rows);
 }
 
 // The geometric criteria of a random close packing (core/sample criteria_misses); other

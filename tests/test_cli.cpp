@@ -541,6 +541,20 @@ TEST_CASE("cli: a saved sample gives the identical run as generation", "[cli][sa
   REQUIRE(s.code == 0);
   REQUIRE(fs::exists(dir + "/sample.h5"));
   CHECK(fs::exists(dir + "/beam_directions.csv"));
+  // scripts/plot_fabric draws the directions (paper Fig. 3) and gives the fabric deviator of
+  // the sample's report.
+  const auto fab = granosim::test::run_shell(kSource + "/scripts/plot_fabric " + dir +
+                                             "/beam_directions.csv --out " + dir + "/fabric.png");
+  INFO(fab.output);
+  CHECK(fab.code == 0);
+  CHECK(fs::file_size(dir + "/fabric.png") > 10000);
+  const std::string summary = slurp(dir + "/summary.yaml");
+  const auto at = summary.find("fabric_deviator: ");
+  const auto fig = fab.output.find("figure fabric_deviator = ");
+  REQUIRE(at != std::string::npos);
+  REQUIRE(fig != std::string::npos);
+  CHECK(std::stod(fab.output.substr(fig + 25)) ==
+        Approx(std::stod(summary.substr(at + 17))).margin(1e-5));
   CHECK_THAT(s.output, Catch::Contains("volume fraction"));
   CHECK_THAT(s.output, !Catch::Contains("sample: packing"));  // --quiet
   const std::string gen = scratch("sample_generated"), load = scratch("sample_loaded");

@@ -2,18 +2,17 @@
 // quick deck's bonded random sample with the calibrated silica beams, elastic (failure none),
 // through the whole time loop; (b) deck regression of decks/indentation_quick.yaml,
 // shortened, against tests/reference/indentation_quick.csv through the binary.
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
 #include <catch2/catch.hpp>
-
-#include "cli_support.hpp"
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
+#include "cli_support.hpp"
 #include "core/measure/observers.hpp"
 #include "core/model/hertz.hpp"
 #include "core/scene/assemble.hpp"
@@ -149,17 +148,24 @@ using granosim::test::run_cli;
 
 // The shortened quick deck of the regression test and of its reference. Regenerate the
 // reference after a deliberate change of the physics, of the sample generation or of the
-// deck (say why in the commit message):
-//   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=5200 \
+// deck (say why in the commit message), and the P_f^min constants below from its summary:
+//   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=9000 \
 //     --set output.fields=false --out /tmp/iq && cp /tmp/iq/curves.csv \
 //     tests/reference/indentation_quick.csv
-const char* const kRegressionArgs = " --quiet --set stop.max_steps=5200 --set output.fields=false";
+//   grep critical_load_start /tmp/iq/summary.yaml
+const char* const kRegressionArgs = " --quiet --set stop.max_steps=9000 --set output.fields=false";
+constexpr std::size_t kElasticRows = 53;     // steps 0, 100, ..., 5 200
+constexpr double kFirstCriticalStep = 8135;  // P_f^min: first critical element of the cone region
+constexpr double kFirstCriticalLoad = 0.022724748436739682;  // N
 
 TEST_CASE("indentation deck: regression of indentation_quick against reference curves",
           "[indentation][regression]") {
-  // 5 200 steps of 3e-11 s at the deck's 1 m/s: 0.156 um of travel, up to 14 contacts, the
-  // elastic part before the first critical element (step 6 439 with the calibrated threshold).
-  // Tolerances, relative to the largest magnitude of each reference column:
+  // 9 000 steps of 3e-11 s at the deck's 1 m/s: 0.27 um of travel. The elastic part (to step
+  // 5 200, 0.156 um, up to 14 contacts) is compared tightly; then come the first critical
+  // elements (step 6 439 at the supported bottom face, step 8 135 in the cone region, at
+  // P_f^min = 22.7 mN: the start of the Hertzian cone).
+  // Tolerances of the elastic rows, relative to the largest magnitude of each reference
+  // column over those rows:
   //  - 1e-6 on step and time (exact but for the text form);
   //  - 1e-3 on the continuous columns (energies, travel, force, Hertz radius): the run is
   //    deterministic for one build at any thread count, but another compiler or flag set
@@ -171,6 +177,10 @@ TEST_CASE("indentation deck: regression of indentation_quick against reference c
   //  - contact radius over/under: 0.3 of the maximum (one element radius at the rim, the jump
   //    of one entering contact);
   //  - broken_beams, critical_elements: 0 (none in this range: a crack here is a change).
+  // After it, where elements start to fail: an element reaching the threshold within
+  // round-off of a step may fail a step earlier or later on another build, and the curves
+  // follow it. There: 1e-2 on the continuous columns (of the whole run's maxima), 2 contacts,
+  // max(2, 25 %) on the failure counts, P_f^min within 100 steps and 2 %.
   // A different random packing (a change of the generator) fails this test by design.
   // A folder of this process's own: ctest may run the same case from another build at once.
   const fs::path out = fs::temp_directory_path() /
@@ -184,21 +194,42 @@ TEST_CASE("indentation deck: regression of indentation_quick against reference c
   const auto got = read_csv((out / "curves.csv").string(), cols);
   REQUIRE(cols == ref_cols);
   REQUIRE(got.size() == ref.size());
-  REQUIRE(ref.size() == 53);  // steps 0, 100, ..., 5 200
+  REQUIRE(ref.size() == 91);  // steps 0, 100, ..., 9 000
   for (std::size_t c = 0; c < cols.size(); ++c) {
-    double scale = 0.0;
-    for (const auto& row : ref) scale = std::max(scale, std::abs(row[c]));
-    const std::string& name = cols[c];
-    double tol = 1e-3 * scale;
-    if (name == "step" || name == "time_s") tol = 1e-6 * scale;
-    if (name == "contacts") tol = 1.0;
-    if (name == "contact_radius_over_m" || name == "contact_radius_under_m") tol = 0.3 * scale;
-    if (name == "broken_beams" || name == "critical_elements") tol = 0.0;
+    double elastic_scale = 0.0, scale = 0.0;
     for (std::size_t k = 0; k < ref.size(); ++k) {
+      scale = std::max(scale, std::abs(ref[k][c]));
+      if (k < kElasticRows) elastic_scale = std::max(elastic_scale, std::abs(ref[k][c]));
+    }
+    const std::string& name = cols[c];
+    for (std::size_t k = 0; k < ref.size(); ++k) {
+      const bool elastic = k < kElasticRows;
+      double tol = (elastic ? 1e-3 : 1e-2) * (elastic ? elastic_scale : scale);
+      if (name == "step" || name == "time_s") tol = 1e-6 * scale;
+      if (name == "contacts") tol = elastic ? 1.0 : 2.0;
+      if (name == "contact_radius_over_m" || name == "contact_radius_under_m")
+        tol = 0.3 * (elastic ? elastic_scale : scale);
+      if (name == "broken_beams" || name == "critical_elements")
+        tol = elastic ? 0.0 : std::max(2.0, 0.25 * ref[k][c]);
       INFO(name << " row " << k << ": " << got[k][c] << " vs " << ref[k][c] << " (tolerance "
                 << tol << ")");
       CHECK(std::abs(got[k][c] - ref[k][c]) <= tol);
     }
+  }
+  // P_f^min as the run's summary gives it (the cone region's first critical element).
+  const YAML::Node s = YAML::LoadFile((out / "summary.yaml").string())["indentation"];
+  CHECK(s["critical_load_start_step"].as<double>() == Approx(kFirstCriticalStep).margin(100));
+  CHECK(s["critical_load_start_N"].as<double>() == Approx(kFirstCriticalLoad).epsilon(0.02));
+
+  // The pictures of the run (paper Figs. 13, 15, 16) from its outputs.
+  const Cli plot = granosim::test::run_shell(kSource + "/scripts/plot_indentation " + out.string());
+  INFO(plot.output);
+  CHECK(plot.code == 0);
+  CHECK_THAT(plot.output, Catch::Contains("critical_load_start_N: 0.0227"));
+  for (const char* png : {"contact_radius.png", "force_critical.png", "crack_pattern.png"}) {
+    INFO(png);
+    CHECK(fs::exists(out / png));
+    CHECK(fs::file_size(out / png) > 10000);
   }
   fs::remove_all(out);
 }

@@ -129,13 +129,13 @@ void compute_histograms(Sample& s) {
   r.direction_histogram.assign(static_cast<std::size_t>(kPolarBins * kAzimuthBins), 0);
   for (const Vec3& d : beam_directions(s)) {
     if (d.squaredNorm() == 0.0) continue;
-    // Undirected: n and −n are one direction. On the equator (n_z = 0) the fold keeps the
-    // half with n_y > 0 (or n_x > 0 on the x axis), so that a lattice's ±x beams share a bin.
+    // Undirected: n and −n are one direction. On the equator (n_y = 0) the fold keeps the
+    // half with n_z > 0 (or n_x > 0 on the x axis), so that a lattice's ±x beams share a bin.
     const bool flip =
-        d.z() < 0.0 || (d.z() == 0.0 && (d.y() < 0.0 || (d.y() == 0.0 && d.x() < 0.0)));
+        d.y() < 0.0 || (d.y() == 0.0 && (d.z() < 0.0 || (d.z() == 0.0 && d.x() < 0.0)));
     const Vec3 n = flip ? Vec3(-d) : d;
-    const int band = std::min(static_cast<int>(n.z() * kPolarBins), kPolarBins - 1);
-    const double az = (std::atan2(n.y(), n.x()) + std::numbers::pi) / (2.0 * std::numbers::pi);
+    const int band = std::min(static_cast<int>(n.y() * kPolarBins), kPolarBins - 1);
+    const double az = (std::atan2(n.z(), n.x()) + std::numbers::pi) / (2.0 * std::numbers::pi);
     const int sector = std::min(static_cast<int>(az * kAzimuthBins), kAzimuthBins - 1);
     ++r.direction_histogram[static_cast<std::size_t>(band * kAzimuthBins + sector)];
   }

@@ -31,9 +31,10 @@ struct SampleReport {
   // Radius distribution: elements in kRadiusBins equal bins from radius_min to radius_max
   // (one bin when all radii are equal).
   std::vector<std::int64_t> radius_histogram;
-  // Direction histogram (paper Fig. 3): beam directions, undirected (folded to n_z ≥ 0), in
-  // kPolarBins bands of equal solid angle (equal steps of n_z, the cosine of the angle to
-  // +z) times kAzimuthBins sectors of atan2(n_y, n_x) from −180°; beams per bin, band-major
+  // Direction histogram (paper Fig. 3): beam directions, undirected (folded to n_y ≥ 0, y
+  // the indentation axis, as scripts/plot_fabric), in kPolarBins bands of equal solid angle
+  // (equal steps of n_y, the cosine of the angle to +y) times kAzimuthBins sectors of
+  // atan2(n_z, n_x) from −180°; beams per bin, band-major
   // (bin = band × kAzimuthBins + sector). Density = count over the isotropic expectation
   // beams / bins: its range shows the anisotropy the fabric tensor averages out.
   std::vector<std::int64_t> direction_histogram;
