@@ -41,7 +41,7 @@ const CLI::Validator kThreadCount(
         return "expected a whole number of threads from 1 to 1024, found '" + s + "'";
       return {};
     },
-    "INT in [1, 1024]");
+    "1..1024");
 
 void add_common(CLI::App* cmd, Args& a, bool with_out) {
   cmd->add_option("deck", a.deck, "YAML deck")->required();
@@ -85,8 +85,10 @@ int dispatch(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // Worded like granosim's other errors (CLI11 would print the bare message).
+    std::cerr << "granosim: error: " << e.what() << " (see granosim --help)\n";
+    return 2;
   }
 
   if (app.got_subcommand("schema")) {

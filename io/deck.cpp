@@ -555,7 +555,11 @@ std::string integer_cell(const Tree& t, const Range& range, const std::string& e
   auto [p, ec] = std::from_chars(b, s.data() + s.size(), v);
   if (ec != std::errc() || p != s.data() + s.size()) {
     const auto d = parse_plain_number(s);  // accept 1e6 and 1000.0
-    if (!d || !std::isfinite(*d) || std::floor(*d) != *d || std::fabs(*d) > 9.0e15) return fail;
+    if (d && std::isfinite(*d) && std::floor(*d) == *d && std::fabs(*d) > 9.0e15)
+      return fail +
+             " (in scientific notation at most 9e15, the range where a double holds "
+             "every integer; write the digits for more)";
+    if (!d || !std::isfinite(*d) || std::floor(*d) != *d) return fail;
     v = static_cast<std::int64_t>(*d);
   }
   if (!range.contains(static_cast<double>(v))) return fail;
@@ -912,7 +916,8 @@ class Reader {
 
   // Reports `key` missing when `because` has the value that needs it.
   void require(const std::string& key, const std::string& because) const {
-    if (present(key)) return;
+    // Nothing to say when the key's section did not read (its error is reported).
+    if (present(key) || failed(because) || word(because).empty()) return;
     const KeyInfo* k = find_key(to_pattern(key));
     e_.add(where(because), key,
            "expected " + (k ? k->expected() : std::string("a value")) + " (required when " +
@@ -928,6 +933,7 @@ class Reader {
   void unused(const std::string& key, const std::string& why) const {
     if (given(key)) e_.warn(where(key), key, "has no effect: " + why);
   }
+  void warn(const std::string& key, const std::string& msg) const { e_.warn(where(key), key, msg); }
 
   // A path to write: resolved like existing_file, but it need not exist.
   std::string output_path(const std::string& p) const {
@@ -1078,6 +1084,20 @@ void map_sample(Reader& r, SampleSpec& s) {
   }
   if (s.source == SampleSource::file) r.require("sample.file", "sample.source");
   if (s.source == SampleSource::list) r.require("sample.list.elements", "sample.source");
+  // A lattice's cutoff at exactly a neighbour shell (in units of the spacing, the elements'
+  // diameter) bonds that shell or not by round-off.
+  if (s.source == SampleSource::lattice && s.bonding == BondingKind::cutoff) {
+    const std::vector<double> shells =
+        s.lattice == LatticeKind::sc
+            ? std::vector<double>{1.0, std::sqrt(2.0), std::sqrt(3.0), 2.0}
+            : std::vector<double>{1.0, std::sqrt(2.0), std::sqrt(8.0 / 3.0), std::sqrt(3.0), 2.0};
+    for (double shell : shells)
+      if (std::abs(s.bond_cutoff - shell) <= 1e-9 * shell)
+        r.warn("sample.bond_cutoff",
+               "a cutoff of exactly a neighbour distance of the lattice (" + number_text(shell) +
+                   " x the spacing) bonds those neighbours or not by round-off; take a value "
+                   "between two shells (e.g. 1.05)");
+  }
 }
 
 void map_groups(Reader& r, const Store& st, std::vector<GroupSpec>& groups) {

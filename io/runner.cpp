@@ -21,6 +21,7 @@
 #include "core/measure/observers.hpp"
 #include "core/model/failure.hpp"
 #include "core/scene/assemble.hpp"
+#include "core/scene/boundary.hpp"
 #include "core/scene/mechanical_test.hpp"
 #include "core/scene/scene.hpp"
 #include "core/state/error.hpp"
@@ -406,6 +407,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   print_report(std::cout, sample.report);
   const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
   warn_criteria(misses);
+  if (const auto* b = sim.find_stage<BoundaryStage>())
+    for (const std::string& w : b->warnings()) std::cerr << "granosim: warning: " << w << "\n";
   std::printf(
       "time step %.4g s (%s; stability estimate sqrt(m/k) = %.4g s, ratio %.3f), "
       "%lld steps max, %d threads, output in %s\n",

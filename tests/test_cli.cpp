@@ -155,6 +155,27 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
   CHECK(granosim::read_csv(out + "/curves.csv", cols).size() == 3);  // the earlier run's
 }
 
+TEST_CASE("cli: a moving group that overlaps another is warned about", "[cli]") {
+  // bar_pull's clamp widened to the whole bar takes in the grip's elements: there the grip's
+  // motion wins and the clamp does nothing, which the run says. Its own groups do not meet.
+  const std::string out = scratch("overlap");
+  const auto plain = run_cli("run " + kSource +
+                             "/decks/bar_pull.yaml --quiet --set "
+                             "stop.max_steps=10 --out " +
+                             out);
+  INFO(plain.output);
+  REQUIRE(plain.code == 0);
+  CHECK_THAT(plain.output, !Catch::Contains("warning"));
+  const auto wide = run_cli("run " + kSource +
+                            "/decks/bar_pull.yaml --quiet --set "
+                            "stop.max_steps=10 --set \"boundary[0].thickness=1 m\" --out " +
+                            out);
+  INFO(wide.output);
+  REQUIRE(wide.code == 0);
+  CHECK_THAT(wide.output, Catch::Contains("warning: boundary groups 'clamp' and 'grip' share "));
+  CHECK_THAT(wide.output, Catch::Contains("there 'grip' imposes its motion"));
+}
+
 TEST_CASE("cli: the stress field is written under every criterion", "[cli][output]") {
   // bar_pull for 300 steps (the grip pulling: the bar is stretched), one snapshot at the
   // end. The hydrostatic criterion forms the mean stress itself; with rankine or none the

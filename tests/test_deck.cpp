@@ -401,6 +401,13 @@ TEST_CASE("settings without effect are warned about, at their place", "[deck]") 
                      "failure.criterion is none (its default)"));
   CHECK(any_contains(r.warnings, "unused.yaml:11:10: integrator.alpha: has no effect"));
   CHECK(any_contains(r.warnings, "unused.yaml:13:15: stop.max_travel: has no effect"));
+  // A lattice cutoff at exactly a neighbour shell (here the nearest, 1 x the spacing).
+  const DeckResult shell =
+      load_deck(p.string(), {"sample.bond_cutoff=1", "failure.criterion=none",
+                             "integrator.damping=local", "indenter.enabled=true"});
+  CHECK(any_contains(shell.warnings,
+                     "sample.bond_cutoff: a cutoff of exactly a neighbour "
+                     "distance of the lattice (1 x the spacing)"));
   // Given where they act, or a criterion chosen (none included): no warning.
   const DeckResult ok = load_deck(
       p.string(), {"failure.criterion=none", "integrator.damping=local", "indenter.enabled=true"});

@@ -1,5 +1,6 @@
 #include "core/scene/boundary.hpp"
 
+#include <map>
 #include <sstream>
 
 #include "core/state/error.hpp"
@@ -66,6 +67,29 @@ BoundaryStage::BoundaryStage(Simulation& sim, const std::vector<GroupSpec>& spec
   orientation0_ = sim.el.orientation;
   released_.assign(groups_.size(), false);
   apply_masks(sim);
+  // A moving group that shares elements with another group: there the motion is imposed
+  // (the later group's, when both move) and the other group's constraints do nothing. Fixed
+  // groups may share elements (their constraints add, e.g. at an edge of two faces).
+  std::vector<int> owner(sim.el.size(), -1);
+  for (std::size_t k = 0; k < groups_.size(); ++k) {
+    std::map<int, std::size_t> shared;  // earlier group → elements in common
+    for (Index i : groups_[k].members) {
+      int& o = owner[static_cast<std::size_t>(i)];
+      if (o >= 0) ++shared[o];
+      o = static_cast<int>(k);
+    }
+    for (const auto& [j, count] : shared) {
+      const Group& a = groups_[static_cast<std::size_t>(j)];
+      const Group& b = groups_[k];
+      if (!a.prescribed() && !b.prescribed()) continue;
+      const Group& moving = b.prescribed() ? b : a;
+      warnings_.push_back("boundary groups '" + a.spec.name + "' and '" + b.spec.name + "' share " +
+                          std::to_string(count) + " elements: there '" + moving.spec.name +
+                          "' imposes its motion" +
+                          (a.prescribed() && b.prescribed() ? " (the later group's)" : "") +
+                          " and the other's constraints are overridden");
+    }
+  }
 }
 
 const Group* BoundaryStage::find(const std::string& name) const {

@@ -44,11 +44,15 @@ class BoundaryStage : public Stage {
   void after_forces(Simulation& sim) override;
 
   const std::vector<Group>& groups() const { return groups_; }
+  // Groups in conflict (a moving group sharing elements with another), for the run to warn
+  // about; one sentence each.
+  const std::vector<std::string>& warnings() const { return warnings_; }
   const Group* find(const std::string& name) const;
 
  private:
   void apply_masks(Simulation& sim);
   std::vector<Group> groups_;
+  std::vector<std::string> warnings_;
   // Members of the active face groups with their face's outward normal (the first such group
   // of an element), rebuilt with the masks.
   std::vector<std::pair<Index, Vec3>> supported_;
