@@ -97,6 +97,63 @@ const std::string& FieldWriter::h5_path() const { return impl_->h5; }
 const std::string& FieldWriter::xmf_path() const { return impl_->xmf; }
 std::size_t FieldWriter::snapshots() const { return impl_->written.size(); }
 
+void FieldWriter::write_events(const FailureLog& log) {
+  GRANOSIM_CHECK(impl_ && impl_->file.valid(), "FieldWriter is closed");
+  Impl& m = *impl_;
+  h5::QuietErrors quiet;
+  GRANOSIM_CHECK(!h5::exists(m.file.get(), "events"), "failure events written twice");
+  h5::Handle events = h5::create_group(m.file.get(), "events", m.ctx);
+  {
+    const std::size_t n = log.critical.size();
+    std::vector<std::int64_t> step(n), id(n);
+    std::vector<double> time(n), pos(3 * n), stress(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const CriticalElementEvent& e = log.critical[k];
+      step[k] = e.step;
+      id[k] = e.element_id;
+      time[k] = e.time;
+      for (int a = 0; a < 3; ++a) pos[3 * k + static_cast<std::size_t>(a)] = e.position[a];
+      stress[k] = e.mean_stress;
+    }
+    h5::Handle g = h5::create_group(events.get(), "critical", m.ctx);
+    h5::write_dataset(g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, step.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "time", time.data(), n, 0, m.ctx);
+    h5::write_dataset(g.get(), "element", H5T_STD_I64LE, H5T_NATIVE_INT64, id.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "position", pos.data(), n, 3, m.ctx);
+    h5::write_doubles(g.get(), "mean_stress", stress.data(), n, 0, m.ctx);
+  }
+  {
+    const std::size_t n = log.broken.size();
+    std::vector<std::int64_t> step(n), beam(n), ids(2 * n);
+    std::vector<double> time(n), mid(3 * n), stress(n);
+    std::vector<std::uint8_t> criterion(n), mode(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const BrokenBeamEvent& e = log.broken[k];
+      step[k] = e.step;
+      beam[k] = e.beam;
+      ids[2 * k] = e.element1_id;
+      ids[2 * k + 1] = e.element2_id;
+      time[k] = e.time;
+      for (int a = 0; a < 3; ++a) mid[3 * k + static_cast<std::size_t>(a)] = e.midpoint[a];
+      criterion[k] = static_cast<std::uint8_t>(e.criterion);
+      mode[k] = static_cast<std::uint8_t>(e.mode);
+      stress[k] = e.stress;
+    }
+    h5::Handle g = h5::create_group(events.get(), "broken", m.ctx);
+    h5::write_dataset(g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, step.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "time", time.data(), n, 0, m.ctx);
+    h5::write_dataset(g.get(), "beam", H5T_STD_I64LE, H5T_NATIVE_INT64, beam.data(), n, 0, m.ctx);
+    h5::write_dataset(g.get(), "elements", H5T_STD_I64LE, H5T_NATIVE_INT64, ids.data(), n, 2,
+                      m.ctx);
+    h5::write_doubles(g.get(), "midpoint", mid.data(), n, 3, m.ctx);
+    h5::write_dataset(g.get(), "criterion", H5T_STD_U8LE, H5T_NATIVE_UINT8, criterion.data(), n, 0,
+                      m.ctx);
+    h5::write_dataset(g.get(), "mode", H5T_STD_U8LE, H5T_NATIVE_UINT8, mode.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "stress", stress.data(), n, 0, m.ctx);
+  }
+  h5::check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.ctx, "flush of /events");
+}
+
 void FieldWriter::close() {
   if (!impl_ || !impl_->file.valid()) return;
   h5::QuietErrors quiet;

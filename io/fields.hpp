@@ -11,6 +11,13 @@
 //     critical N uint8,
 //     critical_step N int64 (−1: never), beams M×2 int32 (hard link to /connectivity/beams),
 //     intact M uint8, broken_step M int64 (−1: never)
+//   /events/critical       the failure log's critical elements, in order (write_events):
+//                          step N int64, time N (s), element N int64 (id), position N×3 (m),
+//                          mean_stress N (Pa)
+//   /events/broken         its broken beams: step M int64, time M (s), beam M int64,
+//                          elements M×2 int64 (ids), midpoint M×3 (m), criterion M uint8
+//                          (1 hydrostatic, 2 rankine), mode M uint8 (1 axial, 2 bending,
+//                          3 torsion), stress M (Pa); the same as the two event CSVs
 // DIR/fields.xmf (XDMF 3) is rewritten after each snapshot: a temporal collection whose
 // items are spatial collections of an "elements" grid (Polyvertex) and a "beams" grid
 // (Polyline, 2 nodes per cell, over the same positions).
@@ -22,6 +29,7 @@
 #include <vector>
 
 #include "core/integrate/simulation.hpp"
+#include "core/model/failure.hpp"
 #include "core/state/state.hpp"
 
 namespace granosim {
@@ -53,6 +61,8 @@ class FieldWriter {
   // failure.volume), so that every run's snapshots carry the stress field. The contact loads
   // are recorded when sim.compute_virial is set (the runner sets it when fields are written).
   void write(const Simulation& sim);
+  // The run's failure events (/events; once, at the end of a run with a criterion).
+  void write_events(const FailureLog& log);
   void close();  // flush and close the file; later writes are an InternalError
 
   const std::string& h5_path() const;

@@ -369,6 +369,13 @@ void write_failure(const Simulation& sim, const std::string& dir, Summary& summa
                 by_mode[k]);
 }
 
+// The field file's failure events (with a criterion), then its closing.
+void close_fields(FieldWriter* fields, const Simulation& sim) {
+  if (!fields) return;
+  if (const auto* stage = sim.find_stage<FailureStage>()) fields->write_events(stage->log());
+  fields->close();
+}
+
 }  // namespace
 
 int run_config(const RunConfig& config, const std::string& deck_path, const RunOptions& opt) {
@@ -456,7 +463,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   } catch (const NumericalError& e) {
     progress.done();
     curves.close();
-    if (fields) fields->close();
+    close_fields(fields.get(), sim);
     summary.set("run.status", "numerical_failure");
     summary.set("run.message", std::string(e.what()));
     summary.set("run.steps", sim.step);
@@ -474,7 +481,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   }
   progress.done();
   curves.close();
-  if (fields) fields->close();
+  close_fields(fields.get(), sim);
 
   const double sps = res.wall_seconds > 0 ? static_cast<double>(res.steps) / res.wall_seconds : 0;
   const double bps = sps * static_cast<double>(sim.beams.size());

@@ -728,7 +728,7 @@ TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[fai
   c.stop.max_steps = 1000;
   c.output.curves = {"step", "broken_beams", "critical_elements"};
   c.output.curve_every = 500;
-  c.output.fields = false;
+  c.output.fields = true;
   RunOptions opt;
   opt.out_dir = dir.string();
   opt.quiet = true;
@@ -750,6 +750,28 @@ TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[fai
   CHECK_THAT(summary, Catch::Contains("broken_beams: " + std::to_string(broken.size())));
   CHECK_THAT(summary, Catch::Contains("first_break_step: " +
                                           std::to_string(static_cast<long long>(broken[0][0]))));
+  // The same events in fields.h5 (/events), for drawing the crack path from the HDF5 alone.
+  const std::string py =
+      "/usr/bin/python3 -c \"import h5py, numpy as np\n"
+      "d='" +
+      dir.string() +
+      "'\n"
+      "e=h5py.File(d+'/fields.h5','r')['events']\n"
+      "c=np.loadtxt(d+'/critical_elements.csv',delimiter=',',skiprows=1,ndmin=2)\n"
+      "b=np.loadtxt(d+'/broken_beams.csv',delimiter=',',skiprows=1,ndmin=2)\n"
+      "assert np.array_equal(e['critical/step'][:],c[:,0]) and "
+      "np.array_equal(e['critical/element'][:],c[:,2])\n"
+      "assert np.array_equal(e['critical/position'][:],c[:,3:6]) and "
+      "np.array_equal(e['critical/mean_stress'][:],c[:,6])\n"
+      "assert np.array_equal(e['broken/beam'][:],b[:,2]) and "
+      "np.array_equal(e['broken/elements'][:],b[:,3:5])\n"
+      "assert np.array_equal(e['broken/midpoint'][:],b[:,5:8]) and "
+      "np.array_equal(e['broken/criterion'][:],b[:,8])\n"
+      "assert np.array_equal(e['broken/mode'][:],b[:,9]) and "
+      "np.array_equal(e['broken/stress'][:],b[:,10])\n"
+      "assert len(c) > 0 and len(b) > 0\n"
+      "\"";
+  CHECK(std::system(py.c_str()) == 0);
   fs::remove_all(dir);
 }
 
