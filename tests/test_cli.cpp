@@ -159,17 +159,15 @@ TEST_CASE("cli: a moving group that overlaps another is warned about", "[cli]") 
   // bar_pull's clamp widened to the whole bar takes in the grip's elements: there the grip's
   // motion wins and the clamp does nothing, which the run says. Its own groups do not meet.
   const std::string out = scratch("overlap");
-  const auto plain = run_cli("run " + kSource +
-                             "/decks/bar_pull.yaml --quiet --set "
-                             "stop.max_steps=10 --out " +
-                             out);
+  const auto bar = [&](const std::string& set) {
+    return run_cli("run " + kSource + "/decks/bar_pull.yaml --quiet --set stop.max_steps=10 " +
+                   set + " --out " + out);
+  };
+  const auto plain = bar("");
   INFO(plain.output);
   REQUIRE(plain.code == 0);
   CHECK_THAT(plain.output, !Catch::Contains("warning"));
-  const auto wide = run_cli("run " + kSource +
-                            "/decks/bar_pull.yaml --quiet --set "
-                            "stop.max_steps=10 --set \"boundary[0].thickness=1 m\" --out " +
-                            out);
+  const auto wide = bar("--set \"boundary[0].thickness=1 m\"");
   INFO(wide.output);
   REQUIRE(wide.code == 0);
   CHECK_THAT(wide.output, Catch::Contains("warning: boundary groups 'clamp' and 'grip' share "));

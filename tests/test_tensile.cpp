@@ -79,6 +79,23 @@ std::string scratch(const std::string& name) {
   return d.string();
 }
 
+// granosim calibrate on the elastic tensile deck, one small sample (1 000 elements, one
+// seed), with further arguments.
+Cli calibrate_small(const std::string& args, const std::string& out) {
+  return run_cli("calibrate " + kDeck + " --set sample.elements=1000 --set calibrate.seeds=1 " +
+                 args + " --out " + out);
+}
+
+// granosim calibrate on decks/calibrate_failure.yaml, the failure step alone, on one sample
+// of 2 000 elements at 2 thresholds, into the fragment frag.
+Cli calibrate_failure_small(const std::string& frag, const std::string& out) {
+  return run_cli("calibrate " + kSource +
+                 "/decks/calibrate_failure.yaml --set sample.elements=2000"
+                 " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
+                 " --set calibrate.output=" +
+                 frag + " --threads 2 --quiet --out " + out);
+}
+
 }  // namespace
 
 TEST_CASE("tensile: E_M scales exactly with E_mu, nu_M does not move", "[tensile]") {
@@ -156,12 +173,10 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
           "[tensile][cli]") {
   SECTION("unreachable Poisson ratio target") {
     const std::string out = scratch("nu");
-    const Cli r = run_cli("calibrate " + kDeck +
-                          " --set sample.elements=1000 --set calibrate.seeds=1"
-                          " --set calibrate.poisson_ratio=0.45"
-                          " --set calibrate.radius_ratio_min=0.6"
-                          " --set calibrate.radius_ratio_max=0.8 --threads 1 --out " +
-                          out);
+    const Cli r = calibrate_small(
+        "--set calibrate.poisson_ratio=0.45 --set calibrate.radius_ratio_min=0.6"
+        " --set calibrate.radius_ratio_max=0.8 --threads 1",
+        out);
     INFO(r.output);
     CHECK(r.code == 2);
     CHECK_THAT(r.output, Catch::Contains("calibrate.poisson_ratio"));
@@ -172,8 +187,7 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
     const std::string blocker = scratch("frag_blocker");
     std::ofstream(blocker) << "a regular file\n";
     for (const std::string& frag : {blocker + "/material.yaml", fs::temp_directory_path().string()}) {
-      const Cli r = run_cli("calibrate " + kDeck + " --set sample.elements=1000 --set calibrate.seeds=1"
-                            " --set calibrate.output=" + frag + " --threads 1 --out " + out);
+      const Cli r = calibrate_small("--set calibrate.output=" + frag + " --threads 1", out);
       INFO(r.output);
       CHECK(r.code == 2);
       CHECK_THAT(r.output, Catch::Contains("calibrate.output: '" + frag + "'"));
@@ -184,10 +198,9 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
   }
   SECTION("sample too small for transferable parameters") {
     const std::string out = scratch("small");
-    const Cli r = run_cli("calibrate " + kDeck +
-                          " --set sample.elements=300 --set calibrate.seeds=1 --threads 1"
-                          " --out " +
-                          out);
+    const Cli r =
+        run_cli("calibrate " + kDeck +
+                " --set sample.elements=300 --set calibrate.seeds=1 --threads 1 --out " + out);
     INFO(r.output);
     CHECK(r.code == 2);
     CHECK_THAT(r.output, Catch::Contains("sample.elements"));
@@ -213,11 +226,10 @@ TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold
   // decks/calibrate_failure.yaml (step 3 alone, into a copy of the fragment).
   SECTION("elastic: radius ratio for nu_M, E_mu rescaled for E_M") {
     const std::string out = scratch("calibrate_elastic");
-    const Cli r = run_cli("calibrate " + kDeck +
-                          " --set sample.elements=1000 --set calibrate.seeds=1"
-                          " --set calibrate.radius_ratio_min=0.6"
-                          " --set calibrate.radius_ratio_max=0.8 --threads 2 --quiet --out " +
-                          out);
+    const Cli r = calibrate_small(
+        "--set calibrate.radius_ratio_min=0.6 --set calibrate.radius_ratio_max=0.8 --threads 2"
+        " --quiet",
+        out);
     INFO(r.output);
     REQUIRE(r.code == 0);
     CHECK_THAT(r.output, !Catch::Contains("calibrate: step"));  // --quiet
@@ -243,11 +255,7 @@ TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold
       return text;
     };
     const std::string before = beam_part(frag);
-    const Cli r = run_cli("calibrate " + kSource +
-                          "/decks/calibrate_failure.yaml --set sample.elements=2000"
-                          " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
-                          " --set calibrate.output=" +
-                          frag + " --threads 2 --quiet --out " + out);
+    const Cli r = calibrate_failure_small(frag, out);
     INFO(r.output);
     REQUIRE(r.code == 0);
     CHECK(beam_part(frag) == before);
@@ -265,12 +273,7 @@ TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold
     CHECK(cols[2] == "failure_stress_Pa");
     // A fragment whose beam part is not the deck's beam is refused, and left as it was.
     std::ofstream(frag) << "beam:\n  young_modulus: 1e11\n  radius_ratio: 0.5\n";
-    const Cli bad =
-        run_cli("calibrate " + kSource +
-                "/decks/calibrate_failure.yaml --set sample.elements=2000"
-                " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
-                " --set calibrate.output=" +
-                frag + " --threads 2 --quiet --out " + scratch("calibrate_failure_bad"));
+    const Cli bad = calibrate_failure_small(frag, scratch("calibrate_failure_bad"));
     CHECK(bad.code == 2);
     CHECK_THAT(bad.output, Catch::Contains("is not the deck's beam parameters"));
     CHECK(beam_part(frag) == "beam:\n  young_modulus: 1e11\n  radius_ratio: 0.5\n");
