@@ -402,7 +402,9 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   // The snapshots' stress field under any criterion: the stages then record their contact
   // loads (the indenter's, the supports' reactions) for it, as for the hydrostatic criterion,
   // and the field is that criterion's mean stress (FieldWriter::write). The forces are the
-  // same bits either way; the force loop also sums the virial (a few % of its time).
+  // same bits either way; the force loop also sums the virial (on scripts/bench's
+  // 80 000-element lattice, 2 threads, the whole hydrostatic stage with its virial costs
+  // 7-13 % of a step: an upper bound).
   if (config.output.fields) sim.compute_virial = true;
 
   std::cout << "granosim " << GRANOSIM_VERSION << ": " << deck_path
