@@ -207,6 +207,13 @@ std::size_t read_dataset(hid_t parent, const std::string& name, hid_t mem_type, 
   Handle ftype(H5Dget_type(ds.get()), H5Tclose);
   if (!ftype.valid() || H5Tget_class(ftype.get()) != H5Tget_class(mem_type))
     ctx.fail_read("dataset '" + name + "' has the wrong element type");
+  // Floating point narrower than the memory type (float32 for a double): converted, it would
+  // no longer match the file's other data bit for bit, and the checks would fail on numbers
+  // that print the same.
+  if (H5Tget_class(mem_type) == H5T_FLOAT && H5Tget_size(ftype.get()) < H5Tget_size(mem_type))
+    ctx.fail_read("dataset '" + name + "' holds " + std::to_string(8 * H5Tget_size(ftype.get())) +
+                  "-bit floats, expected " + std::to_string(8 * H5Tget_size(mem_type)) +
+                  "-bit (a sample file stores doubles, for a bit-exact round trip)");
   const std::size_t rows = static_cast<std::size_t>(dims[0]);
   out.resize(rows * (cols == 0 ? 1 : cols));
   if (!out.empty() && H5Dread(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)

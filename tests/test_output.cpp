@@ -528,6 +528,21 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                                  H5Dclose};
                          }),
                     "dataset 'radius' has shape 3, expected 5");
+  // Radii stored as 32-bit floats: refused by name (converted, they would fail the report's
+  // checks with numbers that print the same).
+  expect_user_error(edit("float32.h5",
+                         [&](hid_t f) {
+                           H5Ldelete(f, "radius", H5P_DEFAULT);
+                           hsize_t d[1] = {5};
+                           H5 sp{H5Screate_simple(1, d, nullptr), H5Sclose};
+                           H5 ds{H5Dcreate2(f, "radius", H5T_IEEE_F32LE, sp.id, H5P_DEFAULT,
+                                            H5P_DEFAULT, H5P_DEFAULT),
+                                 H5Dclose};
+                           std::vector<double> r(s.radius.begin(), s.radius.end());
+                           H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                                    r.data());
+                         }),
+                    "dataset 'radius' holds 32-bit floats, expected 64-bit");
   // Bond index out of range.
   expect_user_error(edit("bond.h5",
                          [](hid_t f) {
