@@ -35,7 +35,8 @@
 # The sweeps and studies in these comments ran with the failure threshold of the calibration
 # at 0.1 x sqrt(m/k) (33.741 MPa); the recalibration at the mechanical decks' 0.25 x gave
 # 33.715 MPa (0.08 % lower). With it, this sample (seed 1): 24 532 steps to ruin, P_f 22.7 /
-# 148.1 mN, cone at P_f^max 34.5 deg (median of 8 sectors, spread 4.0), 7.2 um, 11.7 um
+# 148.1 mN, cone at P_f^max 34.5 deg (median of 8 sectors, spread 4.0), 7.2 um (spread
+# 1.5), 11.7 um (spread 0.8)
 # (with 33.741 MPa: 24 301 steps, 22.7 / 145.8 mN, 35.9 deg, spread 14.8, 7.0 um, 11.8 um).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Sweep (at 3 m/s and 1.5e-11 s, against the alpha 0.5 run): alpha 0.3 / 0.5 / 0.7 give

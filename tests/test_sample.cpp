@@ -652,16 +652,25 @@ TEST_CASE("bench: sample builds of 10k, 80k and 320k elements", "[.bench_sample]
   print_report("320k", s320.report);
   std::printf("  peak memory after the 320k build: %.0f MB\n", peak_memory_mb());
 
+  // Growth of the cost from 80 000 to 320 000 elements against N log N (4 x 12.68 / 11.29 =
+  // 4.49) and N^2 (16); "no faster than N log N" is judged with 20 % for the machine's drift.
+  const double growth = t320 / t80;
+  const double nlogn = 4.0 * std::log(320000.0) / std::log(80000.0);
   std::printf(
       "criteria (80k): volume fraction 0.63 +- 0.01: %s; mean overlap < 0.5 %% r: %s; "
-      "build < 30 s: %s\n",
+      "build < 30 s: %s; peak memory < 1 GB: %s\n",
       std::abs(s80.report.volume_fraction - 0.63) <= 0.01 ? "yes" : "NO",
       s80.report.mean_overlap < 0.005 * s80.report.radius_mean ? "yes" : "NO",
-      t80 < 30.0 ? "yes" : "NO");
+      t80 < 30.0 ? "yes" : "NO", memory80 < 1024.0 ? "yes" : "NO");
+  std::printf(
+      "cost growth 80k -> 320k: x %.2f (N log N: x %.2f, N^2: x 16): no faster than "
+      "N log N: %s\n",
+      growth, nlogn, growth <= 1.2 * nlogn ? "yes" : "NO");
   std::printf("figure sample_10k_s = %.2f s\n", t10);
   std::printf("figure sample_80k_s = %.2f s\n", t80);
   std::printf("figure sample_320k_s = %.2f s\n", t320);
   std::printf("figure sample_80k_peak_memory = %.0f MB\n", memory80);
+  std::printf("figure sample_growth_80k_320k = %.2f\n", growth);
   std::printf("figure cardinal_delaunay = %.3f\n", s80.report.cardinal_mean);
   std::printf("figure cardinal_contacts = %.3f\n", contacts.report.cardinal_mean);
   std::printf("figure volume_fraction = %.4f\n", s80.report.volume_fraction);
