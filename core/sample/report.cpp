@@ -160,27 +160,27 @@ void compute_report(Sample& s) {
   r.beams = static_cast<std::int64_t>(s.bonds.size());
   if (n == 0) return;
 
-  // Radii and volume fraction.
-  double sum = 0.0, volume = 0.0;
+  // Radii and volume fraction. The volume fraction sets the element density (and so every
+  // mass) of an assembled sample: this loop is kept as it was written (sum2 included), since
+  // another form of it changes how the compiler fuses the sums, and a last-bit change of the
+  // fraction changes the cracking runs' figures (the paper deck's P_f^max by 0.1 %, its cone
+  // length by 6 %: the chaotic amplification of round-off in the cracking phase).
+  double sum = 0.0, sum2 = 0.0, volume = 0.0;
   r.radius_min = s.radius[0];
   r.radius_max = s.radius[0];
   for (double ri : s.radius) {
     sum += ri;
+    sum2 += ri * ri;
     volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
     r.radius_min = std::min(r.radius_min, ri);
     r.radius_max = std::max(r.radius_max, ri);
   }
   const double dn = static_cast<double>(n);
   r.radius_mean = sum / dn;
-  // Spread from the deviations to the first radius: exact (zero) for equal radii, where
-  // sum2/n − mean² leaves round-off (1e-13 of the radius for a lattice), and without its
-  // cancellation for narrow distributions.
-  double dev = 0.0, dev2 = 0.0;
-  for (double ri : s.radius) {
-    dev += ri - s.radius[0];
-    dev2 += (ri - s.radius[0]) * (ri - s.radius[0]);
-  }
-  r.radius_std = std::sqrt(std::max(0.0, dev2 / dn - (dev / dn) * (dev / dn)));
+  // Equal radii have no spread (sum2/n − mean² would leave round-off, 1e-13 of the radius).
+  r.radius_std = r.radius_max == r.radius_min
+                     ? 0.0
+                     : std::sqrt(std::max(0.0, sum2 / dn - r.radius_mean * r.radius_mean));
   const double shape_volume = s.shape.volume();
   r.volume_fraction = shape_volume > 0.0 ? volume / shape_volume : 0.0;
 
