@@ -517,31 +517,21 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                     "missing dataset 'radius'");
   expect_user_error(edit("noref.h5", [](hid_t f) { H5Ldelete(f, "beam_ref/perp2", H5P_DEFAULT); }),
                     "missing dataset 'beam_ref/perp2'");
+  // The radius dataset replaced by one of `rows` values of file type `type`, written from
+  // the sample's radii when given.
+  const auto remake_radius = [&](hid_t f, hsize_t rows, hid_t type, bool fill) {
+    H5Ldelete(f, "radius", H5P_DEFAULT);
+    hsize_t d[1] = {rows};
+    H5 sp{H5Screate_simple(1, d, nullptr), H5Sclose};
+    H5 ds{H5Dcreate2(f, "radius", type, sp.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
+    if (fill) H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.radius.data());
+  };
   // Wrong shape: radius with 3 values for 5 elements.
-  expect_user_error(edit("shape.h5",
-                         [](hid_t f) {
-                           H5Ldelete(f, "radius", H5P_DEFAULT);
-                           hsize_t d[1] = {3};
-                           H5 sp{H5Screate_simple(1, d, nullptr), H5Sclose};
-                           H5 ds{H5Dcreate2(f, "radius", H5T_IEEE_F64LE, sp.id, H5P_DEFAULT,
-                                            H5P_DEFAULT, H5P_DEFAULT),
-                                 H5Dclose};
-                         }),
+  expect_user_error(edit("shape.h5", [&](hid_t f) { remake_radius(f, 3, H5T_IEEE_F64LE, false); }),
                     "dataset 'radius' has shape 3, expected 5");
   // Radii stored as 32-bit floats: refused by name (converted, they would fail the report's
   // checks with numbers that print the same).
-  expect_user_error(edit("float32.h5",
-                         [&](hid_t f) {
-                           H5Ldelete(f, "radius", H5P_DEFAULT);
-                           hsize_t d[1] = {5};
-                           H5 sp{H5Screate_simple(1, d, nullptr), H5Sclose};
-                           H5 ds{H5Dcreate2(f, "radius", H5T_IEEE_F32LE, sp.id, H5P_DEFAULT,
-                                            H5P_DEFAULT, H5P_DEFAULT),
-                                 H5Dclose};
-                           std::vector<double> r(s.radius.begin(), s.radius.end());
-                           H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                                    r.data());
-                         }),
+  expect_user_error(edit("float32.h5", [&](hid_t f) { remake_radius(f, 5, H5T_IEEE_F32LE, true); }),
                     "dataset 'radius' holds 32-bit floats, expected 64-bit");
   // Bond index out of range.
   expect_user_error(edit("bond.h5",
