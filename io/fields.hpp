@@ -59,7 +59,8 @@ class FieldWriter {
   // element each step (sim.mean_stress); under another criterion, or none, it is formed here
   // from the step's beam loads and recorded contact loads with the same sums (mean_stresses,
   // failure.volume), so that every run's snapshots carry the stress field. The contact loads
-  // are recorded when sim.compute_virial is set (the runner sets it when fields are written).
+  // are recorded when sim.records_contact_loads() (the runner sets record_contact_loads when
+  // fields are written).
   void write(const Simulation& sim);
   // The run's failure events (/events; once, at the end of a run with a criterion).
   void write_events(const FailureLog& log);

@@ -400,12 +400,10 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   std::unique_ptr<FieldWriter> fields;
   if (config.output.fields) fields = std::make_unique<FieldWriter>(dir, config.deck_text, seed);
   // The snapshots' stress field under any criterion: the stages then record their contact
-  // loads (the indenter's, the supports' reactions) for it, as for the hydrostatic criterion,
-  // and the field is that criterion's mean stress (FieldWriter::write). The forces are the
-  // same bits either way; the force loop also sums the virial (on scripts/bench's
-  // 80 000-element lattice, 2 threads, the whole hydrostatic stage with its virial costs
-  // 7-13 % of a step: an upper bound).
-  if (config.output.fields) sim.compute_virial = true;
+  // loads (the indenter's, the supports' reactions), as for the hydrostatic criterion, and
+  // the field writer forms that criterion's mean stress from them and the beam loads
+  // (FieldWriter::write, mean_stresses). The force loop's virial sum is not needed for it.
+  if (config.output.fields) sim.record_contact_loads = true;
 
   std::cout << "granosim " << GRANOSIM_VERSION << ": " << deck_path
             << (config.title.empty() ? "" : " (" + config.title + ")") << "\n";

@@ -92,15 +92,19 @@ class Simulation {
   // (the indenter contact, the reaction of a support), for the element stress: σ_i gains
   // sym(arm ⊗ force) / Ω_i (Love–Weber; a beam's arm is r_ij / 2, hence eq. 2's 1/(2Ω)).
   // Cleared at the start of every force evaluation; stages append to it only when
-  // records_contact_loads() (the hydrostatic criterion with failure.contact_loads), in stage
-  // order, so the sums over it are deterministic.
+  // records_contact_loads() (the hydrostatic criterion, or record_contact_loads for the
+  // field snapshots' stress, with failure.contact_loads), in stage order, so the sums over it
+  // are deterministic.
   struct ContactLoad {
     Index element;
     Vec3 arm;    // m, contact point − element centre
     Vec3 force;  // N, on the element
   };
   std::vector<ContactLoad> contact_loads;
-  bool records_contact_loads() const { return compute_virial && config.failure.contact_loads; }
+  bool record_contact_loads = false;  // without the criterion's virial sum (io/runner)
+  bool records_contact_loads() const {
+    return (compute_virial || record_contact_loads) && config.failure.contact_loads;
+  }
 
   // ---- stages ----
   std::vector<std::unique_ptr<Stage>> stages;
