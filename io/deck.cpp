@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <set>
@@ -144,14 +145,50 @@ constexpr std::size_t kMaxValues = 1000000;
 struct Budget {
   std::size_t values = 0;
   bool exceeded = false;
+  const std::string* text = nullptr;  // the document's source, to check its quoted scalars
 };
+
+// yaml-cpp takes a quoted scalar that is never closed as running to the end of the file (the
+// keys after it silently become its text): a quoted scalar starting at byte `pos` of `text`
+// must have its closing quote.
+bool quote_closed(const std::string& text, std::size_t pos) {
+  const char q = text[pos];
+  for (std::size_t k = pos + 1; k < text.size(); ++k) {
+    if (q == '"' && text[k] == '\\') {
+      ++k;  // an escape: the next character is part of the text
+    } else if (text[k] == q) {
+      if (q == '\'' && k + 1 < text.size() && text[k + 1] == '\'') {
+        ++k;  // '' is a quote inside a single-quoted scalar
+      } else {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+void check_quotes(const YAML::Node& n, const Src& src, const std::string& path, Errors& e,
+                  const Budget& budget) {
+  if (budget.text == nullptr || !n.IsScalar() || n.Tag() != "!") return;
+  const YAML::Mark m = n.Mark();
+  if (m.is_null() || m.pos < 0) return;
+  const auto pos = static_cast<std::size_t>(m.pos);
+  if (pos >= budget.text->size()) return;
+  const char q = (*budget.text)[pos];
+  if ((q == '"' || q == '\'') && !quote_closed(*budget.text, pos))
+    e.add(src, path,
+          std::string("expected a closing ") + q + " for the quoted text that starts here, " +
+              "found the end of the file");
+}
 
 Tree convert_node(const YAML::Node& n, const std::string& file, const Src& parent,
                   const std::string& path, Errors& e, Budget& budget, int depth);
 
+// `text`: the source the node was parsed from, when it is a file's (its quotes are checked).
 Tree convert(const YAML::Node& n, const std::string& file, const Src& parent,
-             const std::string& path, Errors& e) {
+             const std::string& path, Errors& e, const std::string* text = nullptr) {
   Budget budget;
+  budget.text = text;
   return convert_node(n, file, parent, path, e, budget, 0);
 }
 
@@ -176,6 +213,7 @@ Tree convert_node(const YAML::Node& n, const std::string& file, const Src& paren
     case YAML::NodeType::Scalar:
       t.type = Tree::Type::scalar;
       t.text = n.Scalar();
+      check_quotes(n, t.src, path, e, budget);
       break;
     case YAML::NodeType::Sequence: {
       t.type = Tree::Type::seq;
@@ -191,10 +229,17 @@ Tree convert_node(const YAML::Node& n, const std::string& file, const Src& paren
       t.type = Tree::Type::map;
       for (auto it = n.begin(); it != n.end(); ++it) {
         const Src ks = mark_src(file, it->first.Mark(), t.src);
+        if (it->first.IsNull()) {
+          e.add(ks, path,
+                "expected a plain key, found a null key ('null', '~' or nothing): quote it to "
+                "use it as a name");
+          continue;
+        }
         if (!it->first.IsScalar()) {
           e.add(ks, path, "expected a plain key, found a complex key");
           continue;
         }
+        check_quotes(it->first, ks, path, e, budget);
         const std::string key = it->first.Scalar();
         const std::string kp = path.empty() ? key : path + "." + key;
         if (t.find(key) >= 0) {
@@ -270,8 +315,9 @@ struct Loader {
       return std::nullopt;
     }
     YAML::Node node;
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     try {
-      const std::vector<YAML::Node> docs = YAML::LoadAll(in);
+      const std::vector<YAML::Node> docs = YAML::LoadAll(text);
       if (!docs.empty()) node = docs[0];
       // A second document would be ignored: a deck is one map (an empty one after a
       // trailing '---' is harmless).
@@ -288,7 +334,7 @@ struct Loader {
       return std::nullopt;
     }
     const Src root_src{display, 1, 1};
-    Tree t = convert(node, display, root_src, "", errors);
+    Tree t = convert(node, display, root_src, "", errors, &text);
     if (t.type == Tree::Type::null) {
       t.type = Tree::Type::map;
       t.src = root_src;
@@ -405,7 +451,7 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
   // else than intended ("run: two") or cannot read stays a plain string.
   Tree v;
   try {
-    v = convert(YAML::Load(value), s.file, s, key, e);
+    v = convert(YAML::Load(value), s.file, s, key, e, &value);
     if (v.type == Tree::Type::map && value.front() != '{') throw YAML::Exception({}, "");
   } catch (const YAML::Exception&) {
     v = Tree{};

@@ -414,6 +414,25 @@ TEST_CASE("settings without effect are warned about, at their place", "[deck]") 
   CHECK(ok.warnings.empty());
 }
 
+TEST_CASE("quoted text with escaped quotes is closed; an unclosed one is an error", "[deck]") {
+  const fs::path dir = scratch_dir();
+  // Escaped quotes inside (\" and '') do not close the text; a quote in a comment after it
+  // is not read as the closing one.
+  const fs::path good = write_file(dir, "quoted.yaml",
+                                   std::string(kMinimal) +
+                                       "title: \"a \\\"b\\\" 'c'\"  # \"\n"
+                                       "output:\n"
+                                       "  curves: ['step', 'time''s']\n");
+  const DeckResult r = load_deck(good.string(), {"output.curves=[step]"});
+  CHECK(r.config.title == "a \"b\" 'c'");
+  // The same title never closed: the keys after it would be read into it.
+  const fs::path bad = write_file(dir, "unclosed.yaml", "title: 'it''s\n" + std::string(kMinimal));
+  const auto msgs = deck_errors(bad.string());
+  CHECK(any_contains(msgs,
+                     "unclosed.yaml:1:8: title: expected a closing ' for the quoted text "
+                     "that starts here, found the end of the file"));
+}
+
 TEST_CASE("a missing deck file is a user error", "[deck]") {
   const auto msgs = deck_errors("no/such/deck.yaml");
   REQUIRE(msgs.size() == 1);
