@@ -494,7 +494,7 @@ TEST_CASE("cli: a failed write to standard output and a thread limit are reporte
 }
 
 // The Python tools: bad arguments and inputs that are not what a script reads end with one
-// line and a non-zero exit code, never a traceback (scripts/lib/script_cli.py).
+// line and exit code 2, never a traceback (scripts/lib/script_cli.py).
 TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback", "[cli]") {
   if (std::system("/usr/bin/python3 -c 'import h5py, numpy, yaml, matplotlib' 2>/dev/null") != 0) {
     WARN("python3 modules missing: script checks skipped");
@@ -511,12 +511,22 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
         py + "sweep_indentation --time-steps 0", py + "plot_fabric --bins 0 x.csv",
         py + "packing_profile " + dir + "/not_a_sample.h5",
         py + "packing_profile " + dir + "/not_a_sample.h5 --voxel 0.001",
-        py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir}) {
+        py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir,
+        py + "plot_indentation " + dir + "/no_such_run",
+        py + "sweep_indentation --bin " + dir + "/no_such_binary",
+        py + "study_failure_stability --rankine-thresholds 100", py + "stress_by_depth --strain -1",
+        py + "convergence_elastic --seeds 0",
+        py + "plot_fabric " + dir + "/curves.csv --out " + dir + "/no_such_folder/f.png"}) {
     const auto r = granosim::test::run_shell(cmd);
     INFO(cmd << "\n" << r.output);
-    CHECK(r.code != 0);
+    CHECK(r.code == 2);
     CHECK_THAT(r.output, !Catch::Contains("Traceback"));
   }
+  // A damaged file is named in the message; the sweep's messages carry its own name.
+  CHECK_THAT(granosim::test::run_shell(py + "plot_indentation " + dir).output,
+             Catch::Contains(dir + "/curves.csv"));
+  CHECK_THAT(granosim::test::run_shell(py + "sweep_indentation --bin " + dir + "/x").output,
+             Catch::StartsWith("sweep_indentation:"));
   CHECK(!fs::exists(dir + "/contact_radius.png"));  // nothing drawn from a bad run
 }
 

@@ -22,6 +22,8 @@ import time
 import numpy as np
 import yaml
 
+import script_cli
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # Shared run cache of the failure scripts (a run made by one script is reused by the others).
 CACHE = os.environ.get("GRANOSIM_RUN_CACHE", os.path.join(ROOT, "out", "failure_runs"))
@@ -123,7 +125,8 @@ class Run:
         path = os.path.join(self.dir, name)
         if not os.path.exists(path):
             return None
-        d = np.genfromtxt(path, delimiter=",", names=True)
+        with script_cli.reading(path):
+            d = np.genfromtxt(path, delimiter=",", names=True)
         return np.atleast_1d(d) if d.size else None
 
 
@@ -182,7 +185,8 @@ class Runner:
                 cmd += [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
                 p = subprocess.run(cmd, capture_output=True, text=True)
                 if p.returncode != 0:
-                    sys.exit(f"granosim_runs: {' '.join(cmd)} failed:\n{p.stdout}{p.stderr}")
+                    script_cli.child_failed(
+                        f"granosim_runs: {' '.join(cmd)} failed:\n{p.stdout}{p.stderr}", p.returncode)
                 shutil.rmtree(d, ignore_errors=True)
                 os.rename(tmp, d)
         return f
@@ -224,8 +228,9 @@ class Runner:
                      f"{time.time() - t0:.0f} s wall")
             return r
         if p.returncode != 0 or not os.path.exists(summary):
-            sys.exit(f"granosim_runs: run failed (exit {p.returncode}): {' '.join(cmd)}\n"
-                     f"{p.stdout[-2000:]}{p.stderr[-2000:]}")
+            script_cli.child_failed(
+                f"granosim_runs: run failed (exit {p.returncode}): {' '.join(cmd)}\n"
+                f"{p.stdout[-2000:]}{p.stderr[-2000:]}", p.returncode if p.returncode else 1)
         r = Run(d, False)
         self.log(f"  {label}: {r.peak_stress / 1e6:.2f} MPa, failed {r.failed}, "
                  f"{r.get('run.steps')} steps, {time.time() - t0:.0f} s wall")

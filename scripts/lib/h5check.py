@@ -3,8 +3,10 @@
 
   h5check.py fields DIR/fields.h5 N M SNAPSHOTS   exit 0 if the layout matches
   h5check.py sample FILE.h5 N B                   exit 0 if the sample layout matches
-Exit 3 if h5py is not available, 1 with a message on the first mismatch.
+Exit 3 if h5py is not available, 1 with a message on the first mismatch, 2 for bad
+arguments or a file that cannot be read.
 """
+import os
 import sys
 
 try:
@@ -66,12 +68,27 @@ def check_sample(path, n, nb):
 
 
 def main(argv):
-    if len(argv) >= 6 and argv[1] == "fields":
-        check_fields(argv[2], int(argv[3]), int(argv[4]), int(argv[5]))
-    elif len(argv) >= 5 and argv[1] == "sample":
-        check_sample(argv[2], int(argv[3]), int(argv[4]))
+    usage = "usage: h5check.py fields FILE N M SNAPSHOTS | sample FILE N B"
+    if len(argv) == 2 and argv[1] in ("-h", "--help"):
+        print(__doc__.strip())
+        return 0
+    kind = argv[1] if len(argv) > 1 else ""
+    if not ((kind == "fields" and len(argv) == 6) or (kind == "sample" and len(argv) == 5)):
+        print("h5check:", usage, file=sys.stderr)
+        return 2
+    try:
+        counts = [int(v) for v in argv[3:]]
+    except ValueError:
+        print(f"h5check: expected whole numbers after the file, found {argv[3:]}",
+              file=sys.stderr)
+        return 2
+    if not (os.path.isfile(argv[2]) and h5py.is_hdf5(argv[2])):
+        print(f"h5check: {argv[2]}: not a readable HDF5 file", file=sys.stderr)
+        return 2
+    if kind == "fields":
+        check_fields(argv[2], *counts)
     else:
-        fail("usage: h5check.py fields FILE N M SNAPSHOTS | sample FILE N B")
+        check_sample(argv[2], *counts)
     return 0
 
 

@@ -1,6 +1,8 @@
 """Command-line plumbing shared by the Python scripts: list options, the binary check and
-the top-level error handling (a damaged input ends with one line naming it, exit 2)."""
+the top-level error handling (bad or damaged input ends with one line naming it, exit 2; a
+failed granosim command passes on its exit code)."""
 import argparse
+import contextlib
 import os
 import sys
 
@@ -42,12 +44,42 @@ def positive_floats(text):
     return _list(text, float, True)
 
 
+def positive_float(text):
+    """argparse type: one number > 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, found '{text}'")
+    if not x > 0 or x == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, found '{text}'")
+    return x
+
+
 def executable(path, who):
     """Exits with a message unless `path` is an executable file."""
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         sys.exit(f"{who}: {path} is not an executable file: build it first "
                  "(scripts/build), or give --bin / GRANOSIM_BIN")
     return path
+
+
+@contextlib.contextmanager
+def reading(path):
+    """Marks what is read inside the block: an error there (a truncated row, a damaged HDF5
+    file) is reported by run_main with the file's path."""
+    try:
+        yield
+    except Exception as e:
+        if not hasattr(e, "granosim_input"):
+            e.granosim_input = path
+        raise
+
+
+def child_failed(message, rc):
+    """Ends the script after a granosim command failed, with the command's own exit code when
+    it is one of granosim's (2 bad input, 3 numerical failure, 4 not converged), else 1."""
+    print(message, file=sys.stderr)
+    sys.exit(rc if rc in (2, 3, 4) else 1)
 
 
 def run_main(main, name):
@@ -58,11 +90,20 @@ def run_main(main, name):
         main()
     except KeyboardInterrupt:
         sys.exit(130)
+    except SystemExit as e:
+        # sys.exit("message"): the script's own check of its input or arguments; Python
+        # would end it with status 1, the project's code for bad input is 2.
+        if isinstance(e.code, str):
+            print(e.code, file=sys.stderr)
+            sys.exit(2)
+        raise
     except Exception as e:  # noqa: BLE001 (the point: no traceback for bad input)
         if os.environ.get("GRANOSIM_TRACEBACK"):
             raise
         what = str(e).strip().splitlines()[0] if str(e).strip() else ""
-        print(f"{name}: error: {type(e).__name__}{': ' + what if what else ''} "
-              "(an input is missing, damaged or not what this script reads; "
-              "GRANOSIM_TRACEBACK=1 shows where)", file=sys.stderr)
+        where = getattr(e, "granosim_input", None)
+        print(f"{name}: error: {where + ': ' if where else ''}"
+              f"{type(e).__name__}{': ' + what if what else ''} "
+              f"({'this file is damaged or not' if where else 'an input or output is missing, damaged or not'}"
+              " what this script reads; GRANOSIM_TRACEBACK=1 shows where)", file=sys.stderr)
         sys.exit(2)
