@@ -68,7 +68,7 @@ CsvWriter& CsvWriter::operator=(CsvWriter&& other) noexcept {
   return *this;
 }
 
-void CsvWriter::row(const std::vector<double>& values) {
+void CsvWriter::row(const std::vector<double>& values, bool flush) {
   GRANOSIM_CHECK(file_ != nullptr, "CSV " + path_ + " is closed");
   GRANOSIM_CHECK(values.size() == columns_.size(),
                  "CSV " + path_ + ": " + std::to_string(values.size()) + " values for " +
@@ -85,9 +85,14 @@ void CsvWriter::row(const std::vector<double>& values) {
     line += format_double(values[i]);
   }
   line += '\n';
-  if (std::fputs(line.c_str(), file_) < 0 || std::fflush(file_) != 0)
+  if (std::fputs(line.c_str(), file_) < 0 || (flush && std::fflush(file_) != 0))
     throw UserError(path_ + ": cannot write: " + std::strerror(errno));
   ++rows_;
+}
+
+void CsvWriter::flush() {
+  GRANOSIM_CHECK(file_ != nullptr, "CSV " + path_ + " is closed");
+  if (std::fflush(file_) != 0) throw UserError(path_ + ": cannot write: " + std::strerror(errno));
 }
 
 void CsvWriter::close() {

@@ -21,7 +21,9 @@ class CsvWriter {
 
   // One row, one value per column. A NaN/Inf or a wrong value count is an InternalError
   // (blow-ups are caught by the stability guard before anything is written).
-  void row(const std::vector<double>& values);
+  // flush = false leaves the row in the buffer until the next flush() (a batch of rows).
+  void row(const std::vector<double>& values, bool flush = true);
+  void flush();
   void close();  // flush and close; further rows are an InternalError
 
   const std::string& path() const { return path_; }

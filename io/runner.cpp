@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "core/integrate/simulation.hpp"
 #include "core/measure/indentation.hpp"
@@ -102,25 +103,22 @@ void make_dir(const std::string& dir) {
 
 // The files a run writes, some only for some scenes (test.csv with a mechanical test, the
 // failure logs with a criterion, fields with output.fields; the sample's distributions of
-// write_distributions with every run). A rerun into the same directory (out/<deck name>/ by
-// default) removes all of them first, so that no file of an earlier, different run is left
-// beside this one's to be read as its result; so does `granosim sample`, which writes its
-// own summary.yaml and distributions there. Other files (a sample.h5 a run may read, plots)
-// are left alone. One of these names taken by a directory or a link is refused before
-// anything is removed or written: the run would fail on it later, after the earlier
-// outputs were gone. `also` names further files the command writes and replaces itself
+// write_distributions with every run; beam_directions.csv of `granosim sample`, which a run
+// does not write but whose beams need not be the run's). A rerun into the same directory (out/<deck
+// name>/ by default) removes all of them first, so that no file of an earlier, different run is
+// left beside this one's to be read as its result; so does `granosim sample`, which writes its own
+// summary.yaml and distributions there. Other files (a sample.h5 a run may read, plots) are left
+// alone. One of these names taken by a directory or a link is refused before anything is removed or
+// written: the run would fail on it later, after the earlier outputs were gone. `also` names
+// further files the command writes and replaces itself
 // (`granosim sample`: sample.h5, beam_directions.csv), checked but not removed.
 void clear_outputs(const std::string& dir, std::initializer_list<const char*> also = {}) {
-  static constexpr const char* kOutputs[] = {"curves.csv",
-                                             "summary.yaml",
-                                             "fields.h5",
-                                             "fields.xmf",
-                                             "test.csv",
-                                             "critical_elements.csv",
-                                             "broken_beams.csv",
-                                             "cardinal_histogram.csv",
-                                             "radius_histogram.csv",
-                                             "direction_histogram.csv"};
+  static constexpr const char* kOutputs[] = {"curves.csv", "summary.yaml", "fields.h5",
+                                             "fields.xmf", "test.csv", "critical_elements.csv",
+                                             "broken_beams.csv", "cardinal_histogram.csv",
+                                             "radius_histogram.csv", "direction_histogram.csv",
+                                             // granosim sample's: another sample's beams
+                                             "beam_directions.csv"};
   std::vector<fs::path> paths;
   for (const char* name : kOutputs) paths.push_back(fs::path(dir) / name);
   for (const char* name : also) paths.push_back(fs::path(dir) / name);
@@ -315,16 +313,64 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
-// The mechanical test's records (test.csv) and its results (summary.yaml, test.*).
-void write_test(const MechanicalTestStage& test, const std::string& dir, Summary& summary) {
-  std::vector<std::vector<double>> rows;
-  for (const auto& r : test.records())
-    rows.push_back({static_cast<double>(r.step), r.time, r.strain, r.load, r.imbalance, r.stress,
-                    r.lateral_strain, r.converged ? 1.0 : 0.0});
-  write_csv_table((fs::path(dir) / "test.csv").string(),
-                  {"step", "time_s", "strain", "load_N_or_Nm", "imbalance_N_or_Nm", "stress_Pa",
-                   "lateral_strain", "converged"},
-                  rows);
+// The logs of a run that grow as it goes: the mechanical test's records (test.csv) and the
+// failure events (critical_elements.csv, broken_beams.csv). Their new rows are written at
+// every output step and at the end, so that a killed run keeps them up to its last curve
+// row, as curves.csv (DESIGN.md 5).
+class LogStreams {
+ public:
+  LogStreams(const Simulation& sim, const std::string& dir) {
+    if (sim.find_stage<MechanicalTestStage>()) {
+      // The load is a force in tension, a moment in bending and torsion.
+      const std::string unit = sim.config.test.kind == TestKind::tensile ? "N" : "Nm";
+      test_.emplace(
+          (fs::path(dir) / "test.csv").string(),
+          std::vector<std::string>{"step", "time_s", "strain", "load_" + unit, "imbalance_" + unit,
+                                   "stress_Pa", "lateral_strain", "converged"});
+    }
+    if (sim.find_stage<FailureStage>()) {
+      critical_.emplace((fs::path(dir) / "critical_elements.csv").string(),
+                        critical_element_columns());
+      broken_.emplace((fs::path(dir) / "broken_beams.csv").string(), broken_beam_columns());
+    }
+  }
+
+  // Writes the rows recorded since the last call.
+  void sync(const Simulation& sim) {
+    if (const auto* test = sim.find_stage<MechanicalTestStage>(); test && test_) {
+      const auto& rec = test->records();
+      for (; test_done_ < rec.size(); ++test_done_) {
+        const TestRecord& r = rec[test_done_];
+        test_->row({static_cast<double>(r.step), r.time, r.strain, r.load, r.imbalance, r.stress,
+                    r.lateral_strain, r.converged ? 1.0 : 0.0},
+                   false);
+      }
+      test_->flush();
+    }
+    if (const auto* stage = sim.find_stage<FailureStage>(); stage && critical_) {
+      const FailureLog& log = stage->log();
+      for (; critical_done_ < log.critical.size(); ++critical_done_)
+        critical_->row(critical_element_row(log.critical[critical_done_]), false);
+      for (; broken_done_ < log.broken.size(); ++broken_done_)
+        broken_->row(broken_beam_row(log.broken[broken_done_]), false);
+      critical_->flush();
+      broken_->flush();
+    }
+  }
+
+  void close(const Simulation& sim) {
+    sync(sim);
+    for (auto* w : {&test_, &critical_, &broken_})
+      if (*w) (*w)->close();
+  }
+
+ private:
+  std::optional<CsvWriter> test_, critical_, broken_;
+  std::size_t test_done_ = 0, critical_done_ = 0, broken_done_ = 0;
+};
+
+// The mechanical test's results (summary.yaml, test.*; its records: LogStreams).
+void write_test(const MechanicalTestStage& test, Summary& summary) {
   const TestResult res = test.result();
   summary.set("test.records", static_cast<std::int64_t>(test.records().size()));
   summary.set("test.unconverged_increments", res.unconverged);
@@ -345,17 +391,13 @@ std::int64_t unbreakable_count(const Simulation& sim) {
       std::count(sim.unbreakable.begin(), sim.unbreakable.end(), std::uint8_t{1}));
 }
 
-// Failure events (critical_elements.csv, broken_beams.csv; only when a criterion is active)
-// and figures (summary failure.*). Also called after a numerical failure.
-void write_failure(const Simulation& sim, const std::string& dir, Summary& summary) {
+// Failure figures (summary failure.*; the events: LogStreams). Also called after a numerical
+// failure.
+void write_failure(const Simulation& sim, Summary& summary) {
   summary.set("failure.criterion", to_string(sim.config.failure.criterion));
   const auto* stage = sim.find_stage<FailureStage>();
   if (!stage) return;
   const FailureLog& log = stage->log();
-  write_csv_table((fs::path(dir) / "critical_elements.csv").string(), critical_element_columns(),
-                  critical_element_rows(log));
-  write_csv_table((fs::path(dir) / "broken_beams.csv").string(), broken_beam_columns(),
-                  broken_beam_rows(log));
   summary.set("failure.threshold_Pa", stage->threshold());
   summary.set("failure.unbreakable_elements", unbreakable_count(sim));
   summary.set("failure.critical_elements", static_cast<std::int64_t>(log.critical.size()));
@@ -397,6 +439,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   for (const auto& c : columns) names.push_back(c.name);
   write_distributions(dir, sample.report);
   CsvWriter curves((fs::path(dir) / "curves.csv").string(), names);
+  LogStreams logs(sim, dir);
   std::unique_ptr<FieldWriter> fields;
   if (config.output.fields) fields = std::make_unique<FieldWriter>(dir, config.deck_text, seed);
   // The snapshots' stress field under any criterion: the stages then record their contact
@@ -433,6 +476,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   sim.on_output = [&](const Simulation& s) {
     for (std::size_t k = 0; k < columns.size(); ++k) row[k] = columns[k].value(s);
     curves.row(row);
+    logs.sync(s);
     indentation_log.record(s);
   };
   if (fields) sim.on_snapshot = [&](const Simulation& s) { fields->write(s); };
@@ -455,19 +499,40 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   const char* spins = std::getenv("GOMP_SPINCOUNT");
   summary.set("run.omp_wait_policy", std::string(policy ? policy : "unset"));
   summary.set("run.gomp_spincount", std::string(spins ? spins : "unset"));
+  // What summary.yaml says of the time loop, after a normal end or a numerical failure.
+  const auto loop_figures = [&](std::int64_t steps, double time, double wall) {
+    const double sps = wall > 0 ? static_cast<double>(steps) / wall : 0;
+    summary.set("run.steps", steps);
+    summary.set("run.simulated_time_s", time);
+    summary.set("run.wall_time_s", wall);
+    summary.set("run.steps_per_second", sps);
+    summary.set("run.bond_steps_per_second", sps * static_cast<double>(sim.beams.size()));
+    summary.set("run.broken_beams", broken_beam_count(sim));
+    summary.set("run.critical_elements", critical_element_count(sim));
+    write_failure(sim, summary);
+    summary.set("run.peak_memory_MB", peak_memory_mb());
+    if (const auto* test = sim.find_stage<MechanicalTestStage>()) write_test(*test, summary);
+  };
   RunResult res;
+  const auto loop_start = std::chrono::steady_clock::now();
   try {
     InterruptHandlers handlers;
     sim.interrupt = &g_interrupt;
     res = sim.run();
   } catch (const NumericalError& e) {
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
     progress.done();
     curves.close();
+    try {
+      logs.close(sim);
+    } catch (const NumericalError&) {
+      // A record of the blown-up state (not finite): the logs end with the row before it.
+    }
     close_fields(fields.get(), sim);
     summary.set("run.status", "numerical_failure");
     summary.set("run.message", std::string(e.what()));
-    summary.set("run.steps", sim.step);
-    write_failure(sim, dir, summary);
+    loop_figures(sim.step, sim.time, wall);
     summary.write((fs::path(dir) / "summary.yaml").string());
     std::cerr << "granosim: " << e.what() << "\n";
     if (!fields)
@@ -481,6 +546,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   }
   progress.done();
   curves.close();
+  logs.close(sim);
   close_fields(fields.get(), sim);
 
   const double sps = res.wall_seconds > 0 ? static_cast<double>(res.steps) / res.wall_seconds : 0;
@@ -489,16 +555,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   const int signal_number = interrupted ? static_cast<int>(g_signal) : 0;
   summary.set("run.status", interrupted ? "interrupted" : "ok");
   summary.set("run.stop_reason", res.stop_reason);
-  summary.set("run.steps", res.steps);
-  summary.set("run.simulated_time_s", res.time);
-  summary.set("run.wall_time_s", res.wall_seconds);
-  summary.set("run.steps_per_second", sps);
-  summary.set("run.bond_steps_per_second", bps);
-  summary.set("run.broken_beams", broken_beam_count(sim));
-  summary.set("run.critical_elements", critical_element_count(sim));
-  write_failure(sim, dir, summary);
-  summary.set("run.peak_memory_MB", peak_memory_mb());
-  if (const auto* test = sim.find_stage<MechanicalTestStage>()) write_test(*test, dir, summary);
+  loop_figures(res.steps, res.time, res.wall_seconds);
   summary.set("run.kinetic_energy_J", sim.kinetic_energy());
   summary.set("run.elastic_energy_J", elastic_energy(sim));
   for (const IndentationFigure& f : indentation_figures(sim, indentation_log)) {

@@ -142,6 +142,58 @@ void check_contents(const Sample& s, const h5::Context& ctx) {
                   ", the radii and the shape give " + num(phi));
 }
 
+// Every criterion the stored report gives must be that of the datasets (it is printed, and
+// written to summary.yaml and the histogram CSVs as the sample's): formed again from them and
+// compared, to round-off (1e-9 relative). The stored values are the ones kept, bit for bit
+// (the volume fraction sets every mass). dropped_edges is not checked: only the triangulation
+// that made the sample knows it.
+void check_report(Sample& s, const h5::Context& ctx) {
+  const SampleReport stored = s.report;
+  compute_report(s);
+  const SampleReport formed = s.report;
+  s.report = stored;
+  const auto differs = [](double a, double b) {
+    return !(std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)) + 1e-300);
+  };
+  const auto fail = [&](const std::string& what, const std::string& found,
+                        const std::string& expected) {
+    ctx.fail_read("group 'report' gives " + what + " " + found + ", the datasets give " + expected +
+                  " (a damaged or edited file)");
+  };
+  const std::pair<const char*, std::pair<double, double>> reals[] = {
+      {"cardinal_mean", {stored.cardinal_mean, formed.cardinal_mean}},
+      {"fabric_deviator", {stored.fabric_deviator, formed.fabric_deviator}},
+      {"radius_mean", {stored.radius_mean, formed.radius_mean}},
+      {"radius_min", {stored.radius_min, formed.radius_min}},
+      {"radius_max", {stored.radius_max, formed.radius_max}},
+      {"radius_std", {stored.radius_std, formed.radius_std}},
+      {"mean_overlap", {stored.mean_overlap, formed.mean_overlap}},
+      {"max_overlap", {stored.max_overlap, formed.max_overlap}},
+      {"surface_fraction", {stored.surface_fraction, formed.surface_fraction}}};
+  for (const auto& [name, v] : reals)
+    if (differs(v.first, v.second)) fail(name, num(v.first), num(v.second));
+  if (stored.cardinal_min != formed.cardinal_min)
+    fail("cardinal_min", std::to_string(stored.cardinal_min), std::to_string(formed.cardinal_min));
+  if (stored.cardinal_max != formed.cardinal_max)
+    fail("cardinal_max", std::to_string(stored.cardinal_max), std::to_string(formed.cardinal_max));
+  if (stored.cardinal_histogram != formed.cardinal_histogram) {
+    std::size_t k = 0;
+    while (k < stored.cardinal_histogram.size() && k < formed.cardinal_histogram.size() &&
+           stored.cardinal_histogram[k] == formed.cardinal_histogram[k])
+      ++k;
+    const auto at = [k](const std::vector<std::int64_t>& h) {
+      return k < h.size() ? std::to_string(h[k]) : std::string("no row");
+    };
+    fail("cardinal_histogram row " + std::to_string(k), at(stored.cardinal_histogram),
+         at(formed.cardinal_histogram));
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (!(std::abs(stored.fabric(i, j) - formed.fabric(i, j)) <= 1e-9))
+        fail("fabric[" + std::to_string(i) + "][" + std::to_string(j) + "]",
+             num(stored.fabric(i, j)), num(formed.fabric(i, j)));
+}
+
 Vec3 vec_at(const std::vector<double>& a, std::size_t i) {
   return Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
 }
@@ -399,6 +451,7 @@ Sample load_sample(const std::string& path, SampleFileInfo& info) {
       for (int j = 0; j < 3; ++j) r.fabric(i, j) = fabric[static_cast<std::size_t>(3 * i + j)];
   }
   check_contents(s, ctx);
+  check_report(s, ctx);
   compute_histograms(s);
   return s;
 }

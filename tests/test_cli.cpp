@@ -126,8 +126,8 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
   // A rerun into the same directory leaves no output of the earlier run beside its own: the
   // files it does not write (here the fields, and logs of other scenes) are removed; files
   // that are not run outputs are kept.
-  for (const char* f :
-       {"test.csv", "critical_elements.csv", "broken_beams.csv", "notes.txt", "sample.h5"})
+  for (const char* f : {"test.csv", "critical_elements.csv", "broken_beams.csv", "notes.txt",
+                        "sample.h5", "beam_directions.csv"})
     std::ofstream(fs::path(out) / f) << "earlier\n";
   r = run_cli("run " + kSource +
               "/decks/bar_pull.yaml --quiet --set stop.max_steps=200 --set output.fields=false "
@@ -135,8 +135,8 @@ TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cl
               out);
   INFO(r.output);
   REQUIRE(r.code == 0);
-  for (const char* f :
-       {"test.csv", "critical_elements.csv", "broken_beams.csv", "fields.h5", "fields.xmf"})
+  for (const char* f : {"test.csv", "critical_elements.csv", "broken_beams.csv", "fields.h5",
+                        "fields.xmf", "beam_directions.csv"})
     CHECK_FALSE(fs::exists(fs::path(out) / f));
   CHECK(slurp(out + "/notes.txt") == "earlier\n");
   CHECK(slurp(out + "/sample.h5") == "earlier\n");
@@ -369,6 +369,72 @@ TEST_CASE("cli: SIGINT and SIGTERM end a run with complete outputs", "[cli][sign
         "assert int(f['snapshots'][sorted(f['snapshots'])[-1]].attrs['step'])==" +
         std::to_string(last) + "\"";
     CHECK(std::system(h5.c_str()) == 0);
+  }
+}
+
+// The logs that grow with a run (test.csv, the failure events) are written at every output
+// step, as curves.csv: a run killed outright (SIGKILL, a node lost) keeps them so far.
+TEST_CASE("cli: a killed run keeps its test records and failure events so far", "[cli][signal]") {
+  const std::string out = scratch("killed");
+  // Python kills the run (5 000-element tensile test to failure) as soon as a critical
+  // element is on file while the run is still going, and fails if it ended first.
+  const std::string py =
+      "/usr/bin/python3 -c \"import subprocess,time,os,sys\n"
+      "p=subprocess.Popen(['" GRANOSIM_BINARY "','run','" +
+      kSource +
+      "/decks/tensile.yaml','--quiet','--set','sample.elements=5000','--set','sample.seed=31',"
+      "'--set','output.fields=false','--threads','1','--out','" +
+      out +
+      "'])\n"
+      "c='" +
+      out +
+      "/critical_elements.csv'\n"
+      "t=time.time()\n"
+      "while (not os.path.exists(c) or open(c).read().count(chr(10))<2)"
+      " and p.poll() is None and time.time()-t<120: time.sleep(0.02)\n"
+      "running=p.poll() is None\n"
+      "p.kill()\n"
+      "p.wait()\n"
+      "sys.exit(0 if running else 5)\"";
+  const auto r = granosim::test::run_shell(py);
+  INFO(r.output);
+  REQUIRE(r.code == 0);  // killed while running, with a critical element on file
+  CHECK_FALSE(fs::exists(fs::path(out) / "summary.yaml"));
+  std::vector<std::string> cols;
+  const auto test = granosim::read_csv(out + "/test.csv", cols);
+  CHECK(cols[3] == "load_N");
+  CHECK(test.size() > 10);
+  const auto critical = granosim::read_csv(out + "/critical_elements.csv", cols);
+  CHECK(critical.size() >= 1);
+  const auto broken = granosim::read_csv(out + "/broken_beams.csv", cols);
+  CHECK(broken.size() >= critical.size());
+  // Whole rows only: every file ends with its newline.
+  for (const char* f : {"test.csv", "critical_elements.csv", "broken_beams.csv", "curves.csv"})
+    CHECK(slurp(out + "/" + f).back() == '\n');
+}
+
+// A mechanical test that blows up keeps its records to the blow-up, and summary.yaml the
+// time loop's figures; the test's load column carries its unit (N.m in bending).
+TEST_CASE("cli: an unstable mechanical test keeps its records and run figures", "[cli][guard]") {
+  for (const char* deck : {"tensile", "bending"}) {
+    INFO(deck);
+    const std::string out = scratch(std::string("unstable_test_") + deck);
+    const auto r = run_cli("run " + kSource + "/decks/" + deck +
+                           ".yaml --quiet --set sample.elements=2000 --set integrator.safety=0.9 "
+                           "--set stop.max_steps=3000 --set output.fields=false --out " +
+                           out);
+    INFO(r.output);
+    REQUIRE(r.code == 3);
+    std::vector<std::string> cols;
+    const auto rows = granosim::read_csv(out + "/test.csv", cols);
+    CHECK(rows.size() >= 2);
+    CHECK(cols[3] == (std::string(deck) == "tensile" ? "load_N" : "load_Nm"));
+    CHECK(cols[4] == (std::string(deck) == "tensile" ? "imbalance_N" : "imbalance_Nm"));
+    const std::string summary = slurp(out + "/summary.yaml");
+    CHECK_THAT(summary, Catch::Contains("status: \"numerical_failure\""));
+    for (const char* key : {"  wall_time_s: ", "  steps_per_second: ", "  bond_steps_per_second: ",
+                            "  peak_memory_MB: ", "  simulated_time_s: ", "test:\n  records: "})
+      CHECK_THAT(summary, Catch::Contains(key));
   }
 }
 

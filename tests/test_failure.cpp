@@ -302,7 +302,7 @@ TEST_CASE("failure: the threshold itself breaks, the next double above does not"
   CHECK(log.critical[0].mean_stress == ms);
   REQUIRE(log.broken.size() == 1);  // the shared beam is broken and recorded once
   CHECK(log.broken[0].beam == 0);
-  CHECK(log.broken[0].mode == BreakMode::tension);  // the beam's load: axial only
+  CHECK(log.broken[0].mode == BreakMode::axial);  // the beam's load: axial only
   CHECK(log.broken[0].criterion == CriterionKind::hydrostatic);
   CHECK(log.broken[0].midpoint.x() == Approx(0.5 * a * (1 + eps)));
   CHECK(log.first_break_step() == 0);
@@ -526,10 +526,10 @@ TEST_CASE("failure: Rankine stress of combined loads against hand values", "[fai
   CHECK(s.mode == BreakMode::bending);
   s = rankine_stress(loads(4 * kPi, m3, Vec3::Zero(), kPi), 1.0);
   CHECK(s.equivalent == Approx(0.5 * (7.0 + std::sqrt(65.0))));
-  CHECK(s.mode == BreakMode::tension);
+  CHECK(s.mode == BreakMode::axial);
   s = rankine_stress(loads(-4 * kPi, Vec3::Zero(), Vec3::Zero(), 0.0), 1.0);  // compression
   CHECK(s.equivalent == Approx(0.0).margin(1e-15));
-  CHECK(s.mode == BreakMode::tension);
+  CHECK(s.mode == BreakMode::axial);
   s = rankine_stress(loads(0.0, Vec3::Zero(), Vec3::Zero(), kPi / 2), 1.0);  // pure torsion
   CHECK(s.equivalent == Approx(1.0));
   // Scaling with the radius: σ ∝ N/r², M/r³.
@@ -550,9 +550,9 @@ TEST_CASE("failure: Rankine stage on a beam under tension + bending + torsion", 
   };
   // Beam radius r = a/4 = L0/4, so the bending stress 4EIθ/L0 · r/I is Eθ and the torsion
   // stress GJψ/L0 · r/J is Gψ/4.
-  for (const Case& k : {Case{0.5e-4, 1e-4, 4e-4, BreakMode::bending},
-                        Case{2e-4, 1e-4, 4e-4, BreakMode::tension},
-                        Case{0.5e-4, 1e-4, 2e-3, BreakMode::torsion}}) {
+  for (const Case& k :
+       {Case{0.5e-4, 1e-4, 4e-4, BreakMode::bending}, Case{2e-4, 1e-4, 4e-4, BreakMode::axial},
+        Case{0.5e-4, 1e-4, 2e-3, BreakMode::torsion}}) {
     Simulation sim = failure_sim(pair_sample(a, 1.0), c);
     auto* stage = sim.find_stage<RankineCriterion>();
     REQUIRE(stage != nullptr);
@@ -704,7 +704,7 @@ TEST_CASE("failure: an sc bar pulled to failure records consistent events", "[fa
                    sim.position0[static_cast<std::size_t>(sim.beams.first[b])];
     if (std::abs(d.x()) > 0.9 * d.norm()) {
       ++axial;
-      CHECK(log.broken[k].mode == BreakMode::tension);
+      CHECK(log.broken[k].mode == BreakMode::axial);
     }
   }
   CHECK(axial > 0);

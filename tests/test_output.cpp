@@ -325,13 +325,6 @@ TEST_CASE("HDF5 fields: large deck text, unwritable directory", "[output]") {
 
 namespace {
 
-// Sphere volume over shape volume: what a sample file's report must say (it is checked).
-double volume_fraction_of(const Sample& s) {
-  double volume = 0.0;
-  for (double ri : s.radius) volume += 4.0 / 3.0 * std::numbers::pi * ri * ri * ri;
-  return volume / s.shape.volume();
-}
-
 Sample small_sample() {
   Sample s;
   s.shape.kind = ShapeKind::cylinder;
@@ -344,25 +337,10 @@ Sample small_sample() {
     s.radius.push_back((0.25 + 0.01 * x) * 1e-3);
   }
   s.bonds = {{0, 1}, {0, 2}, {1, 3}, {3, 4}};
-  SampleReport& r = s.report;
-  r.elements = 5;
-  r.beams = 4;
-  r.volume_fraction = volume_fraction_of(s);
-  r.cardinal_mean = 1.6;
-  r.cardinal_min = 1;
-  r.cardinal_max = 2;
-  r.cardinal_histogram = {0, 2, 3};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r.fabric(i, j) = 0.1 * i + 0.01 * j + 1.0 / 7.0;
-  r.fabric_deviator = 0.0123;
-  r.radius_mean = 0.27e-3;
-  r.radius_min = 0.25e-3;
-  r.radius_max = 0.29e-3;
-  r.radius_std = 1.4e-5;
-  r.mean_overlap = 1e-9;
-  r.max_overlap = 3e-9;
-  r.dropped_edges = 11;
-  r.surface_fraction = 0.8;
+  // The report of these datasets (a sample file's must be theirs), and a Delaunay count that
+  // only the triangulation knows.
+  s.report.dropped_edges = 11;
+  compute_report(s);
   return s;
 }
 
@@ -470,9 +448,7 @@ TEST_CASE("Sample file: save and load are bit-identical", "[output]") {
   s2.position.pop_back();
   s2.radius.pop_back();
   s2.bonds.pop_back();
-  s2.report.elements = 4;
-  s2.report.beams = 3;
-  s2.report.volume_fraction = volume_fraction_of(s2);
+  compute_report(s2);
   save_sample(path, s2, stress_free_refs(s2, {}), {}, deck, 2);
   CHECK(load_sample(path).size() == 4);
 
@@ -581,6 +557,27 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                            H5Awrite(a.id, H5T_NATIVE_INT64, &six);
                          }),
                     "group 'report' describes 6 elements and 4 beams, the datasets hold 5 and 4");
+  // Criteria that are not the datasets' (they would be printed and written as the sample's).
+  const auto set_attr = [&](const std::string& name, const char* attr, double v) {
+    return edit(name, [&](hid_t f) {
+      H5 g{H5Gopen2(f, "report", H5P_DEFAULT), H5Gclose};
+      H5 a{H5Aopen(g.id, attr, H5P_DEFAULT), H5Aclose};
+      H5Awrite(a.id, H5T_NATIVE_DOUBLE, &v);
+    });
+  };
+  expect_user_error(set_attr("cmean.h5", "cardinal_mean", 6.0),
+                    "group 'report' gives cardinal_mean 6, the datasets give 1.6");
+  expect_user_error(set_attr("overlap.h5", "mean_overlap", 1e-6), "gives mean_overlap 1e-06");
+  expect_user_error(set_attr("surface.h5", "surface_fraction", 0.5), "gives surface_fraction 0.5");
+  const std::int64_t hist[3] = {0, 3, 2};
+  expect_user_error(
+      edit("hist.h5",
+           [&](hid_t f) { put(f, "report/cardinal_histogram", H5T_NATIVE_INT64, hist); }),
+      "group 'report' gives cardinal_histogram row 1 3, the datasets give 2");
+  std::vector<double> fab(9, 0.0);
+  expect_user_error(
+      edit("fabric.h5", [&](hid_t f) { put(f, "report/fabric", H5T_NATIVE_DOUBLE, fab.data()); }),
+      "group 'report' gives fabric[0][0] 0");
   // A declared size no sample can have (a damaged header): refused before any allocation.
   expect_user_error(edit("huge.h5",
                          [](hid_t f) {

@@ -12,7 +12,8 @@ namespace granosim {
 
 const char* to_string(BreakMode mode) {
   switch (mode) {
-    case BreakMode::tension: return "tension";
+    case BreakMode::axial:
+      return "axial";
     case BreakMode::bending: return "bending";
     case BreakMode::torsion: return "torsion";
   }
@@ -118,13 +119,20 @@ std::vector<std::string> critical_element_columns() {
   return {"step", "time_s", "element", "x_m", "y_m", "z_m", "mean_stress_Pa"};
 }
 
+std::vector<double> critical_element_row(const CriticalElementEvent& e) {
+  return {static_cast<double>(e.step),
+          e.time,
+          static_cast<double>(e.element_id),
+          e.position.x(),
+          e.position.y(),
+          e.position.z(),
+          e.mean_stress};
+}
+
 std::vector<std::vector<double>> critical_element_rows(const FailureLog& log) {
   std::vector<std::vector<double>> rows;
   rows.reserve(log.critical.size());
-  for (const auto& e : log.critical) {
-    rows.push_back({static_cast<double>(e.step), e.time, static_cast<double>(e.element_id),
-                    e.position.x(), e.position.y(), e.position.z(), e.mean_stress});
-  }
+  for (const auto& e : log.critical) rows.push_back(critical_element_row(e));
   return rows;
 }
 
@@ -133,16 +141,24 @@ std::vector<std::string> broken_beam_columns() {
           "y_m",  "z_m",    "criterion", "mode",     "stress_Pa"};
 }
 
+std::vector<double> broken_beam_row(const BrokenBeamEvent& e) {
+  return {static_cast<double>(e.step),
+          e.time,
+          static_cast<double>(e.beam),
+          static_cast<double>(e.element1_id),
+          static_cast<double>(e.element2_id),
+          e.midpoint.x(),
+          e.midpoint.y(),
+          e.midpoint.z(),
+          static_cast<double>(static_cast<int>(e.criterion)),
+          static_cast<double>(static_cast<int>(e.mode)),
+          e.stress};
+}
+
 std::vector<std::vector<double>> broken_beam_rows(const FailureLog& log) {
   std::vector<std::vector<double>> rows;
   rows.reserve(log.broken.size());
-  for (const auto& e : log.broken) {
-    rows.push_back({static_cast<double>(e.step), e.time, static_cast<double>(e.beam),
-                    static_cast<double>(e.element1_id), static_cast<double>(e.element2_id),
-                    e.midpoint.x(), e.midpoint.y(), e.midpoint.z(),
-                    static_cast<double>(static_cast<int>(e.criterion)),
-                    static_cast<double>(static_cast<int>(e.mode)), e.stress});
-  }
+  for (const auto& e : log.broken) rows.push_back(broken_beam_row(e));
   return rows;
 }
 

@@ -27,7 +27,7 @@ namespace granosim {
 // unused: it meant "critical element" before the hydrostatic breaks were classified too;
 // the criterion column tells which criterion broke the beam).
 enum class BreakMode : std::uint8_t {
-  tension = 1,  // |N/A| was the largest term (axial: tension or compression)
+  axial = 1,    // |N/A| was the largest term (tension or compression)
   bending = 2,  // r·max(|M1|, |M2|)/I was the largest term
   torsion = 3,  // r|Mt|/J was the largest term
 };
@@ -109,8 +109,10 @@ std::vector<double> mean_stresses(const Simulation& sim);  // with sim.config.fa
 // broken_beams.csv: step, time_s, beam, element1, element2 (ids), x_m, y_m, z_m (midpoint),
 //   criterion (1 hydrostatic, 2 rankine), mode (BreakMode), stress_Pa.
 std::vector<std::string> critical_element_columns();
+std::vector<double> critical_element_row(const CriticalElementEvent& e);
 std::vector<std::vector<double>> critical_element_rows(const FailureLog& log);
 std::vector<std::string> broken_beam_columns();
+std::vector<double> broken_beam_row(const BrokenBeamEvent& e);
 std::vector<std::vector<double>> broken_beam_rows(const FailureLog& log);
 
 namespace detail {

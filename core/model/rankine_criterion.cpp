@@ -23,7 +23,7 @@ RankineStress rankine_stress(const BeamInternalLoads& loads, double radius) {
   const double torsion = radius * std::abs(loads.twist) / sec.polar;
   const double normal = axial + bending;
   const double eq = 0.5 * (normal + std::sqrt(normal * normal + 4.0 * torsion * torsion));
-  BreakMode mode = BreakMode::tension;
+  BreakMode mode = BreakMode::axial;
   double largest = std::abs(axial);
   if (bending > largest) {
     mode = BreakMode::bending;
