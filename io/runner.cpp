@@ -4,6 +4,7 @@
 #include <signal.h>  // sigaction
 #include <sys/resource.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <atomic>
@@ -14,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -33,6 +35,10 @@
 
 namespace granosim {
 
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
 namespace fs = std::filesystem;
 
 std::string default_out_dir(const std::string& deck_path) {
@@ -44,12 +50,25 @@ Sample obtain_sample(const SampleSpec& spec) {
   return obtain_sample(spec, seed);
 }
 
-Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed) {
+Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed, double* target_fraction) {
   seed = spec.seed;
+  if (target_fraction)
+    *target_fraction = spec.source == SampleSource::random ? spec.volume_fraction : kNaN;
   if (spec.source != SampleSource::file) return build_sample(spec);
   SampleFileInfo info;
   Sample s = load_sample(spec.file, info);
   seed = info.seed;
+  // The resolved deck that made the file: a random packing's target, for its criteria.
+  if (target_fraction) {
+    try {
+      const YAML::Node sample = YAML::Load(info.deck_section)["sample"];
+      if (sample && sample["source"] && sample["source"].as<std::string>() == "random" &&
+          sample["volume_fraction"])
+        *target_fraction = sample["volume_fraction"].as<double>();
+    } catch (const YAML::Exception&) {
+      // Not a deck (a file written by other means): no target to judge the packing by.
+    }
+  }
   return s;
 }
 
@@ -59,8 +78,8 @@ namespace {
 // environment allows (OMP_THREAD_LIMIT), as reported in the run header and summary.yaml.
 // A random packing of many elements takes a while (80 000: about 15 s, 320 000: about a
 // minute on 2 cores) before anything else is printed: say so on stderr (not with --quiet).
-Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds,
-                           std::uint64_t& seed) {
+Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds, std::uint64_t& seed,
+                           double& target_fraction) {
   const bool announce = !quiet && spec.source == SampleSource::random;
   if (announce) {
     const std::string what =
@@ -73,7 +92,7 @@ Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds,
     std::fflush(stderr);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  Sample sample = obtain_sample(spec, seed);
+  Sample sample = obtain_sample(spec, seed, &target_fraction);
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sample;
 }
@@ -240,11 +259,11 @@ void write_distributions(const std::string& dir, const SampleReport& r) {
                   {"ny_lo", "ny_hi", "azimuth_lo_deg", "azimuth_hi_deg", "beams", "density"}, rows);
 }
 
-// The geometric criteria of a random close packing (core/sample criteria_misses); other
-// sources (lattices, lists, files) have no packing target.
-std::vector<std::string> sample_criteria_misses(const SampleSpec& spec, const SampleReport& r) {
-  if (spec.source != SampleSource::random) return {};
-  return criteria_misses(r, spec.volume_fraction);
+// The geometric criteria of a random close packing (core/sample criteria_misses), generated
+// or loaded from a file that says its target; lattices and lists have no packing target.
+std::vector<std::string> sample_criteria_misses(double target_fraction, const SampleReport& r) {
+  if (!std::isfinite(target_fraction)) return {};
+  return criteria_misses(r, target_fraction);
 }
 
 void criteria_to_summary(Summary& s, const std::vector<std::string>& misses) {
@@ -425,7 +444,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   // Everything that can reject the input happens before the output directory exists.
   double build_s = 0.0;
   std::uint64_t seed = 0;
-  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s, seed);
+  double target_fraction = kNaN;
+  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s, seed, target_fraction);
   State st = assemble(sample, config.material, config.beam);
   Simulation sim(std::move(st.elements), std::move(st.beams), config);
   sim.threads = threads;
@@ -455,7 +475,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
               << " (shape, elements and beams come from the file; the deck's keys that "
                  "generate a sample are not used)\n";
   print_report(std::cout, sample.report);
-  const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
+  const std::vector<std::string> misses = sample_criteria_misses(target_fraction, sample.report);
   warn_criteria(misses);
   if (const auto* b = sim.find_stage<BoundaryStage>())
     for (const std::string& w : b->warnings()) std::cerr << "granosim: warning: " << w << "\n";
@@ -582,7 +602,8 @@ int sample_config(const RunConfig& config, const std::string& deck_path, const R
   set_threads(opt.threads);
   double build_s = 0.0;
   std::uint64_t seed = 0;
-  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s, seed);
+  double target_fraction = kNaN;
+  Sample sample = obtain_sample_timed(config.sample, opt.quiet, build_s, seed, target_fraction);
   State st = assemble(sample, config.material, config.beam);
   const std::string dir = out_dir_for(opt, deck_path);
   make_dir(dir);
@@ -597,7 +618,7 @@ int sample_config(const RunConfig& config, const std::string& deck_path, const R
   Summary summary;
   summary.set("deck", deck_path);
   report_to_summary(summary, "sample", sample.report);
-  const std::vector<std::string> misses = sample_criteria_misses(config.sample, sample.report);
+  const std::vector<std::string> misses = sample_criteria_misses(target_fraction, sample.report);
   criteria_to_summary(summary, misses);
   summary.set("sample.build_time_s", build_s);
   summary.write((fs::path(dir) / "summary.yaml").string());

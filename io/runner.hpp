@@ -19,8 +19,11 @@ struct RunOptions {
 // reported). Throws UserError for impossible geometry.
 Sample obtain_sample(const SampleSpec& spec);
 // The same, with the seed that made the sample: the deck's for a generated one, the one the
-// file records for a loaded one.
-Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed);
+// file records for a loaded one; and, given target_fraction, the volume fraction the random
+// packing aimed at (the deck's, or the one in a file's deck_section; NaN for a lattice, a
+// list, or a file that does not say).
+Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed,
+                     double* target_fraction = nullptr);
 
 // `granosim run`: returns the exit code (0, or 3 on a detected instability; the message is
 // printed). Bad input throws UserError before any file is created.

@@ -679,6 +679,15 @@ TEST_CASE("cli: a saved sample gives the identical run as generation", "[cli][sa
   for (const char* f :
        {"cardinal_histogram.csv", "radius_histogram.csv", "direction_histogram.csv"})
     CHECK(slurp(gen + "/" + f) == slurp(load + "/" + f));
+  // So is its judgement against the packing's target (this small block misses the overlap
+  // goal): the file's deck section gives the target.
+  const auto criteria = [](const std::string& text) {
+    const auto a = text.find("  criteria_met: ");
+    return a == std::string::npos ? std::string("none") : text.substr(a, text.find('\n', a) - a);
+  };
+  CHECK(criteria(slurp(gen + "/summary.yaml")) == "  criteria_met: false");
+  CHECK(criteria(slurp(load + "/summary.yaml")) == "  criteria_met: false");
+  CHECK_THAT(b.output, Catch::Contains("sample misses a geometric criterion: mean overlap"));
   const std::string reseeded = scratch("sample_reseeded");
   auto c = run_cli("run --set sample.source=file --set sample.file=" + dir + "/sample.h5 " + deck +
                    " --quiet --set sample.seed=99 --set stop.max_steps=10 --set output.fields=true"
