@@ -122,15 +122,16 @@ void make_dir(const std::string& dir) {
 
 // The files a run writes, some only for some scenes (test.csv with a mechanical test, the
 // failure logs with a criterion, fields with output.fields; the sample's distributions of
-// write_distributions with every run; beam_directions.csv of `granosim sample`, which a run
-// does not write but whose beams need not be the run's). A rerun into the same directory (out/<deck
-// name>/ by default) removes all of them first, so that no file of an earlier, different run is
-// left beside this one's to be read as its result; so does `granosim sample`, which writes its own
-// summary.yaml and distributions there. Other files (a sample.h5 a run may read, plots) are left
-// alone. One of these names taken by a directory or a link is refused before anything is removed or
-// written: the run would fail on it later, after the earlier outputs were gone. `also` names
-// further files the command writes and replaces itself
-// (`granosim sample`: sample.h5, beam_directions.csv), checked but not removed.
+// write_distributions with every run), and beam_directions.csv of `granosim sample`, which a
+// run does not write but whose beams need not be the run's. A rerun into the same directory
+// (out/<deck name>/ by default) removes all of them first, so that no file of an earlier,
+// different run is left beside this one's to be read as its result; so does `granosim
+// sample`, which writes its own summary.yaml and distributions there. Other files (a
+// sample.h5 a run may read, plots) are left alone. One of these names taken by a directory or
+// a link is refused before anything is removed or written: the run would fail on it later,
+// after the earlier outputs were gone. `also` names further files the command writes and
+// replaces itself (`granosim sample`: sample.h5, beam_directions.csv), checked but not
+// removed.
 void clear_outputs(const std::string& dir, std::initializer_list<const char*> also = {}) {
   static constexpr const char* kOutputs[] = {"curves.csv", "summary.yaml", "fields.h5",
                                              "fields.xmf", "test.csv", "critical_elements.csv",
