@@ -51,7 +51,8 @@ void add_common(CLI::App* cmd, Args& a, bool with_out) {
       ->allow_extra_args(false);
   if (with_out) {
     cmd->add_option("--out", a.opt.out_dir, "Output directory (default out/<deck name>)");
-    cmd->add_option("--threads", a.opt.threads, "OpenMP threads (default: all cores)")
+    cmd->add_option("--threads", a.opt.threads,
+                    "OpenMP threads (default: OMP_NUM_THREADS if set, else all cores)")
         ->check(kThreadCount);
     cmd->add_flag("--quiet", a.opt.quiet, "No progress line");
   }

@@ -1,8 +1,7 @@
 #include "io/calibrate.hpp"
 
-#include <unistd.h>
-
 #include <omp.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -17,6 +16,7 @@
 #include "core/scene/mechanical_test.hpp"
 #include "core/state/error.hpp"
 #include "io/csv.hpp"
+#include "io/runner.hpp"
 #include "io/summary.hpp"
 
 namespace granosim {
@@ -226,7 +226,7 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   if (cb.failure && !(config.test.strain_rate > 0.0))
     throw UserError("test.strain_rate: calibrate.failure runs tensile tests to failure by "
                     "continuous loading; give test.strain_rate");
-  omp_set_num_threads(opt.threads > 0 ? opt.threads : omp_get_num_procs());
+  omp_set_num_threads(opt.threads > 0 ? opt.threads : default_threads());
   const auto t0 = std::chrono::steady_clock::now();
   const std::string dir = opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
   Calibrator cal(config, dir, opt.quiet);

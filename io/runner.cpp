@@ -72,10 +72,16 @@ Sample obtain_sample(const SampleSpec& spec, std::uint64_t& seed, double* target
   return s;
 }
 
+int default_threads() {
+  // A batch system (or the user) that sets OMP_NUM_THREADS gives the cores of the job: use
+  // them, not every core of the node. libgomp has read it into the default.
+  if (const char* e = std::getenv("OMP_NUM_THREADS"); e != nullptr && *e != '\0')
+    return omp_get_max_threads();
+  return omp_get_num_procs();
+}
+
 namespace {
 
-// The thread count a parallel region will get: the request (or all cores), within what the
-// environment allows (OMP_THREAD_LIMIT), as reported in the run header and summary.yaml.
 // A random packing of many elements takes a while (80 000: about 15 s, 320 000: about a
 // minute on 2 cores) before anything else is printed: say so on stderr (not with --quiet).
 Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds, std::uint64_t& seed,
@@ -97,8 +103,10 @@ Sample obtain_sample_timed(const SampleSpec& spec, bool quiet, double& seconds, 
   return sample;
 }
 
+// The thread count a parallel region will get (see runner.hpp), as reported in the run
+// header and summary.yaml.
 int set_threads(int requested) {
-  const int n = requested > 0 ? requested : omp_get_num_procs();
+  const int n = requested > 0 ? requested : default_threads();
   omp_set_num_threads(n);
   return std::min(n, omp_get_thread_limit());
 }
@@ -482,9 +490,10 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     for (const std::string& w : b->warnings()) std::cerr << "granosim: warning: " << w << "\n";
   std::printf(
       "time step %.4g s (%s; stability estimate sqrt(m/k) = %.4g s, ratio %.3f), "
-      "%lld steps max, %d threads, output in %s\n",
+      "%lld steps max, %d thread%s, output in %s\n",
       sim.dt, config.integrator.auto_time_step ? "auto" : "fixed", sim.dt_stable,
-      sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads, dir.c_str());
+      sim.dt / sim.dt_stable, static_cast<long long>(config.stop.max_steps), threads,
+      threads == 1 ? "" : "s", dir.c_str());
   if (const std::int64_t held = unbreakable_count(sim); held > 0 && sim.find_stage<FailureStage>())
     std::printf(
         "failure: %lld elements of boundary groups with breakable: false are never "

@@ -11,9 +11,13 @@ namespace granosim {
 
 struct RunOptions {
   std::string out_dir;  // empty: out/<deck file stem>
-  int threads = 0;      // 0: all cores
+  int threads = 0;      // 0: default_threads()
   bool quiet = false;   // no progress line
 };
+
+// Threads when --threads is not given: OMP_NUM_THREADS if it is set (a batch job's cores),
+// else every core this process may run on; within OMP_THREAD_LIMIT either way.
+int default_threads();
 
 // The sample a deck describes: loaded from sample.file or generated (then sorted and
 // reported). Throws UserError for impossible geometry.

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "cli_support.hpp"
@@ -557,6 +558,20 @@ TEST_CASE("cli: a failed write to standard output and a thread limit are reporte
   INFO(r.output);
   CHECK(r.code == 0);
   CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("threads: 1\n"));
+  // Without --threads, a batch job's OMP_NUM_THREADS (not every core of the node); --threads
+  // wins over it.
+  for (const auto& [env, args, expect] :
+       {std::tuple<std::string, std::string, std::string>{"OMP_NUM_THREADS=3", "", "threads: 3\n"},
+        {"OMP_NUM_THREADS=3", " --threads 1", "threads: 1\n"}}) {
+    const auto e =
+        granosim::test::run_shell(env + " " + std::string(GRANOSIM_BINARY) + " run " + kSource +
+                                  "/decks/bar_pull.yaml --quiet --set "
+                                  "stop.max_steps=5 --set output.fields=false --out " +
+                                  out + args);
+    INFO(env << args << "\n" << e.output);
+    CHECK(e.code == 0);
+    CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains(expect));
+  }
 }
 
 // The Python tools: bad arguments and inputs that are not what a script reads end with one
