@@ -1,4 +1,4 @@
-# Default demonstration deck: a bonded hcp lattice bar (about 1 500 elements) clamped at
+# Small demonstration deck: a bonded hcp lattice bar (1 239 elements, 6 197 beams) clamped at
 # x = 0, pulled along +x at 2 m/s for 20 ns, then released: the bar rings freely.
 # Shows the core working end to end (deck, lattice, beams, boundary groups, velocity
 # Verlet, CSV, HDF5 + XDMF, summary). Finishes in a few seconds.

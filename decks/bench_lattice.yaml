@@ -1,5 +1,5 @@
-# Benchmark deck (scripts/bench): an hcp lattice block of about 80 000 elements and
-# 470 000 beams, free, with a small random-free initial kick from a moving face.
+# Benchmark deck (scripts/bench): an hcp lattice block of 78 131 elements and 452 434
+# beams, its -y face held and its +y face pushed down at 1 m/s (a deterministic load).
 title: benchmark lattice
 sample:
   source: lattice

@@ -91,7 +91,7 @@ boundary:
     breakable: true
 stop:
   max_steps: 2000000
-  max_travel: "4 um"               # safety net: ruin comes first (about 0.6 um)
+  max_travel: "4 um"               # safety net: ruin comes first (0.74 um)
   ruin_fraction: 0.6               # into the ruin zone: load below 60 % of its peak after cracking
 output:
   curve_every: 100

@@ -8,7 +8,8 @@
 # along the load of a sample strained by e carries N/A = E_mu e (affine strain), that is
 # E_mu / E_M x the macroscopic stress = 80.2 / 72.5 x 50 = 55 MPa at 50 MPa, and oblique
 # beams add a bending stress r M / I of the same order, so about 100 MPa. Measured on
-# decks/tensile.yaml (10 000 elements, seed 21) with failure.criterion=rankine: 150 MPa gives
+# decks/tensile.yaml (10 000 elements, seed 21) with failure.criterion=rankine and
+# failure.rankine_threshold set: 150 MPa gives
 # a tensile strength of 50.5 MPa and 175 MPa gives 58.1 MPa (strength = 0.33 x threshold):
 # the non-affine beam stresses are about 3 times the macroscopic stress, not 2.
 include: [materials/silica.yaml]   # calibrated beam.* (granosim calibrate, DESIGN.md 4)

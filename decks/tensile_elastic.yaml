@@ -33,7 +33,7 @@ test:
   method: relaxation
   increment: 1e-4
   increments: 1
-  tolerance: 1e-4            # tightened to 1e-6, E_M moves < 1e-5 and nu_M < 0.2 % (relative)
+  tolerance: 1e-4            # tightened to 1e-6, E_M moves by 8e-5 and nu_M by < 0.2 % (relative)
   max_strain: 0.001
 stop:
   max_steps: 1000000

@@ -26,7 +26,7 @@ failure:
   criterion: hydrostatic     # threshold: materials/silica.yaml (failure calibration)
 integrator:
   time_step: auto
-  safety: 0.25               # 0.25 x sqrt(m/k): within 0.4 % of 0.1 x (the paper's step) on
+  safety: 0.25               # 0.25 x sqrt(m/k): within 0.4 % of 0.1 x (near the paper's step) on
                              # seeds 21-24; 0.55 x diverges (scripts/study_failure_stability)
   damping: local
   alpha: 0.7
