@@ -397,10 +397,13 @@ class LogStreams {
   std::size_t test_done_ = 0, critical_done_ = 0, broken_done_ = 0;
 };
 
-// The mechanical test's results (summary.yaml, test.*; its records: LogStreams).
-void write_test(const MechanicalTestStage& test, Summary& summary) {
-  const TestResult res = test.result();
+// The mechanical test's results (summary.yaml, test.*; its records: LogStreams). After a
+// numerical failure only the record count: moduli and strengths fitted to a blown-up state
+// would be read as results.
+void write_test(const MechanicalTestStage& test, Summary& summary, bool results) {
   summary.set("test.records", static_cast<std::int64_t>(test.records().size()));
+  if (!results) return;
+  const TestResult res = test.result();
   summary.set("test.unconverged_increments", res.unconverged);
   if (res.kind == TestKind::tensile) {
     summary.set("test.young_modulus_Pa", res.young_modulus);
@@ -530,7 +533,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   summary.set("run.omp_wait_policy", std::string(policy ? policy : "unset"));
   summary.set("run.gomp_spincount", std::string(spins ? spins : "unset"));
   // What summary.yaml says of the time loop, after a normal end or a numerical failure.
-  const auto loop_figures = [&](std::int64_t steps, double time, double wall) {
+  const auto loop_figures = [&](std::int64_t steps, double time, double wall, bool stable) {
     const double sps = wall > 0 ? static_cast<double>(steps) / wall : 0;
     summary.set("run.steps", steps);
     summary.set("run.simulated_time_s", time);
@@ -541,7 +544,8 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     summary.set("run.critical_elements", critical_element_count(sim));
     write_failure(sim, summary);
     summary.set("run.peak_memory_MB", peak_memory_mb());
-    if (const auto* test = sim.find_stage<MechanicalTestStage>()) write_test(*test, summary);
+    if (const auto* test = sim.find_stage<MechanicalTestStage>())
+      write_test(*test, summary, stable);
   };
   RunResult res;
   const auto loop_start = std::chrono::steady_clock::now();
@@ -562,7 +566,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     close_fields(fields.get(), sim);
     summary.set("run.status", "numerical_failure");
     summary.set("run.message", std::string(e.what()));
-    loop_figures(sim.step, sim.time, wall);
+    loop_figures(sim.step, sim.time, wall, false);
     summary.write((fs::path(dir) / "summary.yaml").string());
     std::cerr << "granosim: " << e.what() << "\n";
     if (!fields)
@@ -585,7 +589,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   const int signal_number = interrupted ? static_cast<int>(g_signal) : 0;
   summary.set("run.status", interrupted ? "interrupted" : "ok");
   summary.set("run.stop_reason", res.stop_reason);
-  loop_figures(res.steps, res.time, res.wall_seconds);
+  loop_figures(res.steps, res.time, res.wall_seconds, true);
   summary.set("run.kinetic_energy_J", sim.kinetic_energy());
   summary.set("run.elastic_energy_J", elastic_energy(sim));
   for (const IndentationFigure& f : indentation_figures(sim, indentation_log)) {

@@ -436,6 +436,8 @@ TEST_CASE("cli: an unstable mechanical test keeps its records and run figures", 
     for (const char* key : {"  wall_time_s: ", "  steps_per_second: ", "  bond_steps_per_second: ",
                             "  peak_memory_MB: ", "  simulated_time_s: ", "test:\n  records: "})
       CHECK_THAT(summary, Catch::Contains(key));
+    // No modulus or strength fitted to the blown-up records.
+    CHECK_THAT(summary, !Catch::Contains("peak_stress_Pa") && !Catch::Contains("modulus_Pa"));
   }
 }
 
