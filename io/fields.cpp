@@ -117,10 +117,10 @@ void FieldWriter::write_events(const FailureLog& log) {
     }
     h5::Handle g = h5::create_group(events.get(), "critical", m.ctx);
     h5::write_dataset(g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, step.data(), n, 0, m.ctx);
-    h5::write_doubles(g.get(), "time", time.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "time", time.data(), n, 0, "s", m.ctx);
     h5::write_dataset(g.get(), "element", H5T_STD_I64LE, H5T_NATIVE_INT64, id.data(), n, 0, m.ctx);
-    h5::write_doubles(g.get(), "position", pos.data(), n, 3, m.ctx);
-    h5::write_doubles(g.get(), "mean_stress", stress.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "position", pos.data(), n, 3, "m", m.ctx);
+    h5::write_doubles(g.get(), "mean_stress", stress.data(), n, 0, "Pa", m.ctx);
   }
   {
     const std::size_t n = log.broken.size();
@@ -141,15 +141,15 @@ void FieldWriter::write_events(const FailureLog& log) {
     }
     h5::Handle g = h5::create_group(events.get(), "broken", m.ctx);
     h5::write_dataset(g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, step.data(), n, 0, m.ctx);
-    h5::write_doubles(g.get(), "time", time.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "time", time.data(), n, 0, "s", m.ctx);
     h5::write_dataset(g.get(), "beam", H5T_STD_I64LE, H5T_NATIVE_INT64, beam.data(), n, 0, m.ctx);
     h5::write_dataset(g.get(), "elements", H5T_STD_I64LE, H5T_NATIVE_INT64, ids.data(), n, 2,
                       m.ctx);
-    h5::write_doubles(g.get(), "midpoint", mid.data(), n, 3, m.ctx);
+    h5::write_doubles(g.get(), "midpoint", mid.data(), n, 3, "m", m.ctx);
     h5::write_dataset(g.get(), "criterion", H5T_STD_U8LE, H5T_NATIVE_UINT8, criterion.data(), n, 0,
                       m.ctx);
     h5::write_dataset(g.get(), "mode", H5T_STD_U8LE, H5T_NATIVE_UINT8, mode.data(), n, 0, m.ctx);
-    h5::write_doubles(g.get(), "stress", stress.data(), n, 0, m.ctx);
+    h5::write_doubles(g.get(), "stress", stress.data(), n, 0, "Pa", m.ctx);
   }
   h5::check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.ctx, "flush of /events");
 }
@@ -229,9 +229,9 @@ void FieldWriter::write(std::int64_t step, double time, const Elements& el, cons
   h5::attr_double(g.get(), "time", time, m.ctx);
 
   static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be 3 packed doubles");
-  h5::write_doubles(g.get(), "position", n ? el.position[0].data() : nullptr, n, 3, m.ctx);
-  h5::write_doubles(g.get(), "radius", el.radius.data(), n, 0, m.ctx);
-  h5::write_doubles(g.get(), "velocity", n ? el.velocity[0].data() : nullptr, n, 3, m.ctx);
+  h5::write_doubles(g.get(), "position", n ? el.position[0].data() : nullptr, n, 3, "m", m.ctx);
+  h5::write_doubles(g.get(), "radius", el.radius.data(), n, 0, "m", m.ctx);
+  h5::write_doubles(g.get(), "velocity", n ? el.velocity[0].data() : nullptr, n, 3, "m/s", m.ctx);
   {
     std::vector<double> q(4 * n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -240,7 +240,7 @@ void FieldWriter::write(std::int64_t step, double time, const Elements& el, cons
       q[4 * i + 2] = el.orientation[i].y();
       q[4 * i + 3] = el.orientation[i].z();
     }
-    h5::write_doubles(g.get(), "orientation", q.data(), n, 4, m.ctx);
+    h5::write_doubles(g.get(), "orientation", q.data(), n, 4, "1", m.ctx);  // w, x, y, z
   }
   h5::write_dataset(g.get(), "id", H5T_STD_I64LE, H5T_NATIVE_INT64, el.id.data(), n, 0, m.ctx);
   {
@@ -250,7 +250,7 @@ void FieldWriter::write(std::int64_t step, double time, const Elements& el, cons
       zeros.assign(n, 0.0);
       ms = zeros.data();
     }
-    h5::write_doubles(g.get(), "mean_stress", ms, n, 0, m.ctx);
+    h5::write_doubles(g.get(), "mean_stress", ms, n, 0, "Pa", m.ctx);
   }
   {
     std::vector<std::int64_t> cs = critical_step;

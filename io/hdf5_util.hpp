@@ -94,10 +94,15 @@ inline Handle create_group(hid_t parent, const std::string& name, const Context&
                ctx, "group " + name);
 }
 
-// Dataset of rank 1 (cols == 0) or 2 (rows × cols) from contiguous memory of mem_type.
+inline void attr_string(hid_t obj, const std::string& name, const std::string& v,
+                        const Context& ctx);
+
+// Dataset of rank 1 (cols == 0) or 2 (rows × cols) from contiguous memory of mem_type; with
+// `units`, a string attribute "units" on it (SI: "m", "m/s", "Pa", "s"; "1" for a
+// dimensionless quantity).
 inline void write_dataset(hid_t parent, const std::string& name, hid_t file_type, hid_t mem_type,
-                          const void* data, std::size_t rows, std::size_t cols,
-                          const Context& ctx) {
+                          const void* data, std::size_t rows, std::size_t cols, const Context& ctx,
+                          const char* units = nullptr) {
   hsize_t dims[2] = {static_cast<hsize_t>(rows), static_cast<hsize_t>(cols)};
   const int rank = cols == 0 ? 1 : 2;
   Handle space =
@@ -108,12 +113,15 @@ inline void write_dataset(hid_t parent, const std::string& name, hid_t file_type
   if (rows > 0 && (cols > 0 || rank == 1))
     check(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), ctx,
           "dataset " + name);
+  if (units != nullptr) attr_string(ds.get(), "units", units, ctx);
   if (!ds.close()) ctx.fail_write("dataset " + name);
 }
 
+// Every floating-point dataset says its units.
 inline void write_doubles(hid_t parent, const std::string& name, const double* data,
-                          std::size_t rows, std::size_t cols, const Context& ctx) {
-  write_dataset(parent, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, data, rows, cols, ctx);
+                          std::size_t rows, std::size_t cols, const char* units,
+                          const Context& ctx) {
+  write_dataset(parent, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, data, rows, cols, ctx, units);
 }
 
 inline void write_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type,

@@ -209,8 +209,8 @@ void write_file(hid_t file, const Sample& s, const std::vector<BeamRef>& refs,
   h5::attr_uint64(file, "seed", seed, ctx);
   h5::attr_string(file, "deck_section", deck_section, ctx);
 
-  h5::write_doubles(file, "position", pack(s.position).data(), n, 3, ctx);
-  h5::write_doubles(file, "radius", s.radius.data(), n, 0, ctx);
+  h5::write_doubles(file, "position", pack(s.position).data(), n, 3, "m", ctx);
+  h5::write_doubles(file, "radius", s.radius.data(), n, 0, "m", ctx);
   {
     std::vector<double> q(4 * n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -220,7 +220,7 @@ void write_file(hid_t file, const Sample& s, const std::vector<BeamRef>& refs,
       q[4 * i + 2] = o.y();
       q[4 * i + 3] = o.z();
     }
-    h5::write_doubles(file, "orientation", q.data(), n, 4, ctx);
+    h5::write_doubles(file, "orientation", q.data(), n, 4, "1", ctx);
   }
   {
     std::vector<std::int32_t> b(2 * nb);
@@ -237,21 +237,23 @@ void write_file(hid_t file, const Sample& s, const std::vector<BeamRef>& refs,
       length0[k] = refs[k].length0;
       radius[k] = refs[k].radius;
     }
-    h5::write_doubles(g.get(), "length0", length0.data(), nb, 0, ctx);
-    h5::write_doubles(g.get(), "radius", radius.data(), nb, 0, ctx);
+    h5::write_doubles(g.get(), "length0", length0.data(), nb, 0, "m", ctx);
+    h5::write_doubles(g.get(), "radius", radius.data(), nb, 0, "m", ctx);
     h5::write_doubles(
         g.get(), "dir1",
-        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.dir1; }).data(), nb, 3, ctx);
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.dir1; }).data(), nb, 3, "1",
+        ctx);
     h5::write_doubles(
         g.get(), "dir2",
-        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.dir2; }).data(), nb, 3, ctx);
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.dir2; }).data(), nb, 3, "1",
+        ctx);
     h5::write_doubles(
         g.get(), "perp1",
-        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.perp1; }).data(), nb, 3,
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.perp1; }).data(), nb, 3, "1",
         ctx);
     h5::write_doubles(
         g.get(), "perp2",
-        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.perp2; }).data(), nb, 3,
+        pack_refs(refs, [](const BeamRef& r) -> const Vec3& { return r.perp2; }).data(), nb, 3, "1",
         ctx);
   }
   {
@@ -285,7 +287,7 @@ void write_file(hid_t file, const Sample& s, const std::vector<BeamRef>& refs,
     double fabric[9];
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) fabric[3 * i + j] = r.fabric(i, j);
-    h5::write_doubles(id, "fabric", fabric, 3, 3, ctx);
+    h5::write_doubles(id, "fabric", fabric, 3, 3, "1", ctx);
   }
 }
 

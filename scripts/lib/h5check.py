@@ -26,6 +26,12 @@ def expect(cond, msg):
         fail(msg)
 
 
+def expect_units(d, units, where):
+    """Every floating-point dataset says its units."""
+    expect(d.attrs.get("units") == units,
+           f"{where}: units attribute {d.attrs.get('units')!r}, expected {units!r}")
+
+
 def check_fields(path, n, m, nsnap):
     with h5py.File(path, "r") as f:
         meta = f["meta"].attrs
@@ -53,6 +59,9 @@ def check_fields(path, n, m, nsnap):
             expect(np.allclose(np.linalg.norm(q, axis=1), 1.0), f"{s}: orientations not unit")
             b = g["beams"][...]
             expect(b.size == 0 or (b.min() >= 0 and b.max() < n), f"{s}: beam index range")
+            for name, units in (("position", "m"), ("radius", "m"), ("velocity", "m/s"),
+                                ("orientation", "1"), ("mean_stress", "Pa")):
+                expect_units(g[name], units, f"{s}/{name}")
 
 
 def check_sample(path, n, nb):
@@ -65,6 +74,10 @@ def check_sample(path, n, nb):
         for name in ("dir1", "dir2", "perp1", "perp2"):
             expect(f["beam_ref"][name].shape == (nb, 3), f"beam_ref/{name} shape")
         expect(f["beam_ref"]["length0"].shape == (nb,), "beam_ref/length0 shape")
+        for name, units in (("position", "m"), ("radius", "m"), ("orientation", "1"),
+                            ("beam_ref/length0", "m"), ("beam_ref/radius", "m"),
+                            ("beam_ref/dir1", "1"), ("report/fabric", "1")):
+            expect_units(f[name], units, name)
 
 
 def main(argv):
