@@ -347,8 +347,10 @@ class Progress {
 // row, as curves.csv (DESIGN.md 5).
 class LogStreams {
  public:
-  LogStreams(const Simulation& sim, const std::string& dir) {
-    if (sim.find_stage<MechanicalTestStage>()) {
+  LogStreams(const Simulation& sim, const std::string& dir)
+      : test_stage_(sim.find_stage<MechanicalTestStage>()),
+        failure_stage_(sim.find_stage<FailureStage>()) {
+    if (test_stage_) {
       // The load is a force in tension, a moment in bending and torsion.
       const std::string unit = sim.config.test.kind == TestKind::tensile ? "N" : "Nm";
       test_.emplace(
@@ -356,7 +358,7 @@ class LogStreams {
           std::vector<std::string>{"step", "time_s", "strain", "load_" + unit, "imbalance_" + unit,
                                    "stress_Pa", "lateral_strain", "converged"});
     }
-    if (sim.find_stage<FailureStage>()) {
+    if (failure_stage_) {
       critical_.emplace((fs::path(dir) / "critical_elements.csv").string(),
                         critical_element_columns());
       broken_.emplace((fs::path(dir) / "broken_beams.csv").string(), broken_beam_columns());
@@ -364,9 +366,9 @@ class LogStreams {
   }
 
   // Writes the rows recorded since the last call.
-  void sync(const Simulation& sim) {
-    if (const auto* test = sim.find_stage<MechanicalTestStage>(); test && test_) {
-      const auto& rec = test->records();
+  void sync() {
+    if (test_stage_) {
+      const auto& rec = test_stage_->records();
       for (; test_done_ < rec.size(); ++test_done_) {
         const TestRecord& r = rec[test_done_];
         test_->row({static_cast<double>(r.step), r.time, r.strain, r.load, r.imbalance, r.stress,
@@ -375,8 +377,8 @@ class LogStreams {
       }
       test_->flush();
     }
-    if (const auto* stage = sim.find_stage<FailureStage>(); stage && critical_) {
-      const FailureLog& log = stage->log();
+    if (failure_stage_) {
+      const FailureLog& log = failure_stage_->log();
       for (; critical_done_ < log.critical.size(); ++critical_done_)
         critical_->row(critical_element_row(log.critical[critical_done_]), false);
       for (; broken_done_ < log.broken.size(); ++broken_done_)
@@ -386,13 +388,15 @@ class LogStreams {
     }
   }
 
-  void close(const Simulation& sim) {
-    sync(sim);
+  void close() {
+    sync();
     for (auto* w : {&test_, &critical_, &broken_})
       if (*w) (*w)->close();
   }
 
  private:
+  const MechanicalTestStage* test_stage_;
+  const FailureStage* failure_stage_;
   std::optional<CsvWriter> test_, critical_, broken_;
   std::size_t test_done_ = 0, critical_done_ = 0, broken_done_ = 0;
 };
@@ -509,7 +513,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   sim.on_output = [&](const Simulation& s) {
     for (std::size_t k = 0; k < columns.size(); ++k) row[k] = columns[k].value(s);
     curves.row(row);
-    logs.sync(s);
+    logs.sync();
     indentation_log.record(s);
   };
   if (fields) sim.on_snapshot = [&](const Simulation& s) { fields->write(s); };
@@ -559,7 +563,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
     progress.done();
     curves.close();
     try {
-      logs.close(sim);
+      logs.close();
     } catch (const NumericalError&) {
       // A record of the blown-up state (not finite): the logs end with the row before it.
     }
@@ -580,7 +584,7 @@ int run_config(const RunConfig& config, const std::string& deck_path, const RunO
   }
   progress.done();
   curves.close();
-  logs.close(sim);
+  logs.close();
   close_fields(fields.get(), sim);
 
   const double sps = res.wall_seconds > 0 ? static_cast<double>(res.steps) / res.wall_seconds : 0;
