@@ -72,6 +72,21 @@ TEST_CASE("boundary: a prescribed rigid rotation of the whole sample loads no be
   const double angle = g.angular_rate * sim.time;
   const Quat expected(Eigen::AngleAxisd(angle, g.rotation_axis));
   CHECK(sim.el.orientation[0].angularDistance(expected) < 1e-9);
+  // Velocities of the rigid motion: v + ω × (x − c(t)), c(t) the moving centroid; the kinetic
+  // energy and the velocity fields are written from them.
+  Vec3 c0 = Vec3::Zero();
+  for (const Vec3& x : sim.position0) c0 += x;
+  c0 /= static_cast<double>(sim.el.size());
+  const Vec3 w = g.angular_rate * g.rotation_axis;
+  const Vec3 centre = c0 + g.velocity * sim.time;
+  double vmax = 0.0;
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const Vec3 expected_v = g.velocity + w.cross(sim.el.position[i] - centre);
+    CHECK((sim.el.velocity[i] - expected_v).norm() < 1e-9 * expected_v.norm() + 1e-15);
+    CHECK((sim.el.angular_velocity[i] - w).norm() < 1e-12 * w.norm());
+    vmax = std::max(vmax, (expected_v - g.velocity).norm());
+  }
+  CHECK(vmax > 1.0);  // m/s: the spin part is not negligible (ω |x − c| ≈ 2e6 × 3e-6)
 }
 
 TEST_CASE("boundary: fixed components, release and applied force", "[boundary]") {
@@ -99,14 +114,30 @@ TEST_CASE("boundary: fixed components, release and applied force", "[boundary]")
   const auto& pushed = bc->find("push")->members;
   for (Index i : held) CHECK(sim.el.position[i] == sim.position0[i]);
   // Before release the pushed face has moved along +x; its total applied force is F.
-  double fx = 0.0;
-  for (Index i : pushed) fx += sim.el.force[i].x();
+  auto face_force = [&] {
+    Vec3 f = Vec3::Zero();
+    for (Index i : pushed) f += sim.el.force[i];
+    return f;
+  };
   CHECK(sim.el.position[pushed[0]].x() > sim.position0[pushed[0]].x());
-  for (int k = 0; k < 20; ++k) sim.advance();  // past release_time
-  double fx_after = 0.0;
-  for (Index i : pushed) fx_after += sim.el.force[i].x();
-  // After release only beam forces act: the external 1e-3 N is gone.
-  CHECK(std::abs((fx - fx_after) - 1e-3) < 0.5e-3);
+  // The applied force on the same state, with and without the push: exactly F, shared
+  // equally over the face (the beam forces cancel in the difference).
+  const Vec3 with_push = face_force();
+  const Vec3 first_before = sim.el.force[pushed[0]];
+  const double release = push.release_time;
+  const double now = sim.time;
+  sim.time = release;  // release the push, same positions
+  bc->prescribe(sim);
+  sim.compute_forces();
+  const Vec3 applied = with_push - face_force();
+  CHECK(applied.x() == Approx(1e-3).epsilon(1e-9));
+  CHECK(std::abs(applied.y()) < 1e-12);
+  CHECK(std::abs(applied.z()) < 1e-12);
+  CHECK((first_before - sim.el.force[pushed[0]]).x() ==
+        Approx(1e-3 / static_cast<double>(pushed.size())).epsilon(1e-9));
+  sim.time = now;
+  for (int k = 0; k < 20; ++k) sim.advance();  // after release_time: only the beams act
+  for (Index i : held) CHECK(sim.el.position[i] == sim.position0[i]);
   // A region selecting nothing is a user error naming the group.
   GroupSpec none;
   none.name = "nothing";

@@ -144,6 +144,53 @@ TEST_CASE("failure: compression is negative and a chain's middle element sums bo
   CHECK(sim.mean_stress[2] == Approx(one).epsilon(1e-9));
 }
 
+TEST_CASE("failure: a chain's middle element breaks both its beams, recorded at its stress",
+          "[failure]") {
+  // Stretched 3-element chain: the middle element's mean stress is twice the ends'. With the
+  // threshold between the two, only the middle one is critical; each of its beams is
+  // recorded with the larger mean stress of its two ends, the middle's.
+  const double a = 2e-6, eps = 1e-3;
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0), Vec3(2 * a, 0, 0)},
+                               {0.5 * a, 0.5 * a, 0.5 * a}, {{0, 1}, {1, 2}});
+  auto stretched = [&](double threshold) {
+    Simulation sim = failure_sim(s, hydro_config(threshold, StressVolume::sphere));
+    for (auto& x : sim.el.position) x.x() *= 1.0 + eps;
+    return sim;
+  };
+  Simulation probe = stretched(1e30);
+  probe.compute_forces();
+  const double end = probe.mean_stress[0], middle = probe.mean_stress[1];
+  REQUIRE(middle == Approx(2.0 * end).epsilon(1e-9));
+  Simulation sim = stretched(1.5 * end);
+  sim.compute_forces();
+  CHECK(sim.critical_step == std::vector<std::int64_t>{-1, 0, -1});
+  CHECK(sim.beams.intact == std::vector<std::uint8_t>{0, 0});
+  const auto& log = sim.find_stage<FailureStage>()->log();
+  REQUIRE(log.critical.size() == 1);
+  CHECK(log.critical[0].element_id == 1);
+  CHECK(log.critical[0].mean_stress == middle);
+  REQUIRE(log.broken.size() == 2);
+  for (const BrokenBeamEvent& e : log.broken) CHECK(e.stress == middle);
+  CHECK(log.broken[0].beam == 0);
+  CHECK(log.broken[1].beam == 1);
+}
+
+TEST_CASE("failure: the elastic energy counts intact beams only", "[failure][output]") {
+  // Stretched 3-element chain: each beam stores ½ (EA/L0) (L − L0)². Breaking one (its
+  // strain is still there) removes its share from the elastic_energy curve.
+  const double a = 2e-6, eps = 1e-3;
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0), Vec3(2 * a, 0, 0)},
+                               {0.5 * a, 0.5 * a, 0.5 * a}, {{0, 1}, {1, 2}});
+  Simulation sim = make_sim(s, basic_config());
+  for (auto& x : sim.el.position) x.x() *= 1.0 + eps;
+  const double one = 0.5 * axial_stiffness(sim.beams.ref[0], sim.beam_material) * a * eps * a * eps;
+  CHECK(elastic_energy(sim) == Approx(2.0 * one).epsilon(1e-9));
+  sim.beams.intact[1] = 0;
+  CHECK(elastic_energy(sim) == Approx(one).epsilon(1e-9));
+  sim.beams.intact[0] = 0;
+  CHECK(elastic_energy(sim) == 0.0);
+}
+
 // ---- (b) uniform extension of a simple cubic lattice -------------------------------------
 
 TEST_CASE("failure: sc lattice under uniaxial strain has sigma_xx = EA eps / a^2 inside",

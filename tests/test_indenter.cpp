@@ -275,7 +275,9 @@ TEST_CASE("indentation: contact-radius band share and critical loads on curves",
   CHECK(cl.max_step == 7000);
   CHECK(cl.max_force == Approx(0.3 + 0.004 * ((70 % 3) - 1)));
   CHECK(cl.ended);
-  CHECK(cl.growth_ratio > 10.0);
+  // Critical count 1 → 31 over the cone's 3 000 steps, 31 → 1 231 over the ruin's 3 000:
+  // rates 0.01 and 0.4 per step.
+  CHECK(cl.growth_ratio == Approx(40.0).epsilon(1e-12));
   // Stopped inside the cone zone: P_f^max is the last load and the zone has not ended.
   const std::vector<double> s2(step.begin(), step.begin() + 60);
   const std::vector<double> f2(force.begin(), force.begin() + 60);

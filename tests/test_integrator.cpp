@@ -50,6 +50,26 @@ TEST_CASE("integrator: free rotation keeps a unit quaternion and the exact angle
   CHECK(q.angularDistance(expected) < 1e-9);
 }
 
+TEST_CASE("integrator: rotations about two axes compose in the world frame", "[integrator]") {
+  // ω is a world-frame vector (DESIGN.md 3.3): q ← exp(ω dt) ⊗ q. Turning about x, then
+  // about y gives q_y q_x; the body-frame update q ⊗ exp(ω dt) would give q_x q_y, which
+  // differs by 2 asin of |sin a sin b| ≈ 0.6 rad here. The single-axis case above cannot
+  // tell the two apart.
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-3;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  const int n = 1000;
+  sim.el.angular_velocity[0] = 0.9 * Vec3::UnitX();  // rad/s: 0.9 rad in n steps
+  for (int k = 0; k < n; ++k) sim.advance();
+  sim.el.angular_velocity[0] = 0.7 * Vec3::UnitY();
+  for (int k = 0; k < n; ++k) sim.advance();
+  const Quat qx(Eigen::AngleAxisd(0.9, Vec3::UnitX()));
+  const Quat qy(Eigen::AngleAxisd(0.7, Vec3::UnitY()));
+  CHECK(sim.el.orientation[0].angularDistance(qy * qx) < 1e-9);
+  CHECK((qx * qy).angularDistance(qy * qx) > 0.1);  // the order matters at these angles
+}
+
 TEST_CASE("integrator: velocity Verlet is second-order on an oscillator", "[integrator]") {
   RunConfig c = basic_config();
   c.integrator.auto_time_step = false;
@@ -139,6 +159,89 @@ TEST_CASE("integrator: local damping removes the designed share per half cycle",
   const double ratio = std::sqrt(0.9 / 1.1);
   CHECK(peaks[0] / amp == Approx(ratio).epsilon(0.01));
   CHECK(peaks[3] / peaks[2] == Approx(ratio).epsilon(0.01));
+}
+
+namespace {
+
+// Element 1 of the axial oscillator twisted by psi0 about the beam axis (x): a torsional
+// oscillator, torque −(GJ/L0) ψ on an inertia 0.4 m r² (both ends' beam radius).
+// Returns the twist angle of element 1 after every step.
+std::vector<double> twist_history(RunConfig c, double psi0, int steps, double* omega) {
+  Simulation sim = axial_oscillator(c);
+  sim.el.orientation[1] = Quat(Eigen::AngleAxisd(psi0, Vec3::UnitX()));
+  const double rb = sim.beams.ref[0].radius;
+  const double gj = sim.beam_material.shear_modulus * 0.5 * std::numbers::pi * std::pow(rb, 4);
+  const double inertia = 0.4 * sim.el.mass[1] * sim.el.radius[1] * sim.el.radius[1];
+  *omega = std::sqrt(gj / (sim.beams.ref[0].length0 * inertia));
+  sim.compute_forces();
+  std::vector<double> psi;
+  for (int k = 0; k < steps; ++k) {
+    sim.advance();
+    const Quat& q = sim.el.orientation[1];
+    psi.push_back(2.0 * std::atan2(q.x(), q.w()));
+  }
+  return psi;
+}
+
+}  // namespace
+
+TEST_CASE("integrator: a twisted beam oscillates at sqrt(GJ / (L0 * 0.4 m r^2))", "[integrator]") {
+  // Pins the rotational side of the loop: the torsional stiffness GJ/L0, the sphere's
+  // inertia 0.4 m r² and the angular kick. Period from the zero crossings (linear
+  // interpolation), two full periods.
+  RunConfig c = basic_config();
+  c.integrator.safety = 0.01;
+  double omega = 0.0;
+  const std::vector<double> psi = twist_history(c, 1e-4, 40000, &omega);
+  Simulation probe = axial_oscillator(c);
+  std::vector<double> crossings;  // in steps
+  for (std::size_t k = 1; k < psi.size(); ++k)
+    if ((psi[k - 1] > 0.0) != (psi[k] > 0.0))
+      crossings.push_back(static_cast<double>(k) - psi[k] / (psi[k] - psi[k - 1]));
+  REQUIRE(crossings.size() >= 5);
+  const double period = (crossings[4] - crossings[0]) / 2.0 * probe.dt;
+  CHECK(period == Approx(2.0 * std::numbers::pi / omega).epsilon(1e-3));
+  // The amplitude is kept (no damping): the largest twist after 2 periods is still ψ0.
+  double late = 0.0;
+  for (std::size_t k = static_cast<std::size_t>(crossings[3]); k < psi.size(); ++k)
+    late = std::max(late, std::abs(psi[k]));
+  CHECK(late == Approx(1e-4).epsilon(1e-3));
+}
+
+TEST_CASE("integrator: local damping acts on the torques too", "[integrator][damping]") {
+  // The rotational copy of the case above: T − α|T| sign(ω) shrinks each half cycle's
+  // twist peak by √((1 − α)/(1 + α)).
+  RunConfig c = basic_config();
+  c.integrator.damping = DampingKind::local;
+  c.integrator.alpha = 0.1;
+  c.integrator.safety = 0.01;
+  double omega = 0.0;
+  const std::vector<double> psi = twist_history(c, 1e-4, 60000, &omega);
+  std::vector<double> peaks;
+  for (std::size_t k = 2; k < psi.size() && peaks.size() < 4; ++k)
+    if (std::abs(psi[k - 1]) > std::abs(psi[k]) && std::abs(psi[k - 1]) >= std::abs(psi[k - 2]))
+      peaks.push_back(std::abs(psi[k - 1]));
+  REQUIRE(peaks.size() == 4);
+  const double ratio = std::sqrt(0.9 / 1.1);
+  CHECK(peaks[0] / 1e-4 == Approx(ratio).epsilon(0.01));
+  CHECK(peaks[3] / peaks[2] == Approx(ratio).epsilon(0.01));
+}
+
+TEST_CASE("integrator: the stability estimate takes each beam's lighter end", "[integrator]") {
+  // Radii r and 2r (masses m and 8 m) on one beam of radius 0.5 × 1.5 r and length 3 r:
+  // dt_stable = √(m / (E A / L0)) with the small mass; auto time step = safety × it.
+  const double r = 1e-6;
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = true;
+  c.integrator.safety = 0.1;
+  Simulation sim =
+      make_sim(test::list_sample({Vec3::Zero(), Vec3(3 * r, 0, 0)}, {r, 2 * r}, {{0, 1}}), c);
+  const double m = c.material.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  const double rb = 0.5 * 1.5 * r;
+  const double k = c.beam.young_modulus * std::numbers::pi * rb * rb / (3 * r);
+  CHECK(sim.el.mass[0] == Approx(m).epsilon(1e-12));
+  CHECK(sim.dt_stable == Approx(std::sqrt(m / k)).epsilon(1e-12));
+  CHECK(sim.dt == Approx(0.1 * std::sqrt(m / k)).epsilon(1e-12));
 }
 
 TEST_CASE("integrator: beta damping decays at the designed rate", "[integrator][damping]") {

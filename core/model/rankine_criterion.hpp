@@ -27,7 +27,8 @@ struct RankineStress {
   double normal;      // Pa, σ_max = N/A + r·max(|M1|, |M2|)/I (largest normal stress, tension +)
   double shear;       // Pa, τ_max = r|Mt|/J
   double equivalent;  // Pa, σ_eq = ½(σ_max + √(σ_max² + 4τ_max²))  (paper eq. 1)
-  BreakMode mode;     // largest of |N/A| (tension), r·max|M|/I (bending), r|Mt|/J (torsion);
+  BreakMode mode;     // largest of |N/A| (axial: tension or compression), r·max|M|/I
+                      // (bending), r|Mt|/J (torsion);
                       // ties go to the first in that order
 };
 
