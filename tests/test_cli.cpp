@@ -576,6 +576,19 @@ TEST_CASE("cli: a failed write to standard output and a thread limit are reporte
   }
 }
 
+// The shell entry points parse their options before they install, build or mount anything:
+// an unknown option is exit 2 with a message, --help exit 0.
+TEST_CASE("cli: the shell entry points refuse unknown options", "[cli]") {
+  for (const std::string name : {"test", "build", "setup", "check_fresh_machine"}) {
+    const std::string script = kSource + "/scripts/" + name;
+    const auto bad = granosim::test::run_shell(script + " --bogus");
+    INFO(name << "\n" << bad.output);
+    CHECK(bad.code == 2);
+    CHECK_THAT(bad.output, Catch::Contains("--bogus"));
+    CHECK(granosim::test::run_shell(script + " --help").code == 0);
+  }
+}
+
 // The Python tools: bad arguments and inputs that are not what a script reads end with one
 // line and exit code 2, never a traceback (scripts/lib/script_cli.py).
 TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback", "[cli]") {
