@@ -1,5 +1,6 @@
 // granosim: the thin command-line front end (DESIGN.md 1). Parses, dispatches, maps errors
-// to exit codes: 0 success, 1 internal error, 2 bad input, 3 numerical failure.
+// to exit codes: 0 success, 1 internal error, 2 bad input, 3 numerical failure, 4 calibrate
+// did not converge, 130 / 143 interrupted by SIGINT / SIGTERM.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>

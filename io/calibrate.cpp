@@ -308,6 +308,17 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
     slope = line.slope;
     intercept = line.intercept;
     threshold = (cb.strength - intercept) / slope;
+    // A strength that does not rise with the threshold has no solution to write (a flat or
+    // falling line gives an infinite or negative threshold).
+    if (!(slope > 0.0) || !std::isfinite(threshold) || !(threshold > 0.0)) {
+      std::fprintf(stderr,
+                   "granosim: calibrate: the tensile strength does not rise with the hydrostatic "
+                   "threshold over [%g, %g] Pa (fitted slope %g, intercept %g Pa, solution %g "
+                   "Pa): no threshold to write, the fragment is left as it was (exit code 4); "
+                   "widen calibrate.threshold_min/threshold_max or use more samples\n",
+                   cb.threshold_min, cb.threshold_max, slope, intercept, threshold);
+      return 4;
+    }
     std::vector<double> all_x, all_y, solutions;
     for (const auto& row : cal.failure_rows()) {
       all_x.push_back(row[0]);

@@ -519,6 +519,7 @@ struct Value {
   std::vector<std::string> strings;
   std::vector<std::vector<double>> rows;
   std::vector<Src> item_srcs;  // list items and table rows
+  std::vector<std::size_t> row_index;  // each kept table row's index in the deck's list
 };
 
 // Pattern path of a resolved path: "boundary[2].min" -> "boundary[].min".
@@ -751,6 +752,7 @@ bool parse_value(const KeyInfo& k, const Tree& t, const std::string& path, Error
         if (row_ok) {
           out.rows.push_back(std::move(vals));
           out.item_srcs.push_back(row.src);
+          out.row_index.push_back(r);  // a bad row is left out: name the others by their own index
         }
       }
       return ok;
@@ -1077,7 +1079,8 @@ void map_sample(Reader& r, SampleSpec& s) {
       s.list_positions.emplace_back(row[0], row[1], row[2]);
       s.list_radii.push_back(row[3]);
       if (!(row[3] > 0.0))
-        r.error_at(v->item_srcs[i], "sample.list.elements[" + std::to_string(i) + "][3]",
+        r.error_at(v->item_srcs[i],
+                   "sample.list.elements[" + std::to_string(v->row_index[i]) + "][3]",
                    "expected a radius > 0, found " + number_text(row[3]));
     }
   }
@@ -1087,7 +1090,7 @@ void map_sample(Reader& r, SampleSpec& s) {
     const auto n = static_cast<double>(s.list_positions.size());
     for (std::size_t i = 0; i < v->rows.size(); ++i) {
       const auto& row = v->rows[i];
-      const std::string p = "sample.list.beams[" + std::to_string(i) + "]";
+      const std::string p = "sample.list.beams[" + std::to_string(v->row_index[i]) + "]";
       if (!(row[0] < n) || !(row[1] < n)) {
         r.error_at(v->item_srcs[i], p,
                    "expected element indices in [0, " + std::to_string(s.list_positions.size()) +

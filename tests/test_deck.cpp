@@ -144,6 +144,34 @@ void require_same(const RunConfig& a, const RunConfig& b) {
   CHECK(a.output.field_every == b.output.field_every);
   CHECK(a.output.curves == b.output.curves);
   CHECK(a.output.fields == b.output.fields);
+  const TestSpec &u = a.test, &v = b.test;
+  CHECK(u.kind == v.kind);
+  CHECK(u.grip_thickness == v.grip_thickness);
+  CHECK(u.method == v.method);
+  CHECK(u.increment == v.increment);
+  CHECK(u.increments == v.increments);
+  CHECK(u.strain_rate == v.strain_rate);
+  CHECK(u.max_strain == v.max_strain);
+  CHECK(u.tolerance == v.tolerance);
+  CHECK(u.check_interval == v.check_interval);
+  CHECK(u.max_relax_steps == v.max_relax_steps);
+  CHECK(u.stop_drop == v.stop_drop);
+  CHECK(u.middle_fraction == v.middle_fraction);
+  const CalibrateSpec &k = a.calibrate, &l = b.calibrate;
+  CHECK(k.young_modulus == l.young_modulus);
+  CHECK(k.poisson_ratio == l.poisson_ratio);
+  CHECK(k.strength == l.strength);
+  CHECK(k.seeds == l.seeds);
+  CHECK(k.radius_ratio_min == l.radius_ratio_min);
+  CHECK(k.radius_ratio_max == l.radius_ratio_max);
+  CHECK(k.poisson_tolerance == l.poisson_tolerance);
+  CHECK(k.max_iterations == l.max_iterations);
+  CHECK(k.elastic == l.elastic);
+  CHECK(k.failure == l.failure);
+  CHECK(k.threshold_min == l.threshold_min);
+  CHECK(k.threshold_max == l.threshold_max);
+  CHECK(k.threshold_count == l.threshold_count);
+  CHECK(k.output == l.output);
 }
 
 }  // namespace

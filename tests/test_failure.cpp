@@ -797,6 +797,17 @@ TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[fai
   CHECK_THAT(summary, Catch::Contains("broken_beams: " + std::to_string(broken.size())));
   CHECK_THAT(summary, Catch::Contains("first_break_step: " +
                                           std::to_string(static_cast<long long>(broken[0][0]))));
+  // Every beam broken by the hydrostatic criterion (code 1), each with a mode; the summary
+  // counts the modes of the CSV's rows, all three named (they sum to broken_beams).
+  long long by_mode[4] = {0, 0, 0, 0};
+  for (const auto& row : broken) {
+    CHECK(row[8] == 1.0);
+    REQUIRE((row[9] >= 1.0 && row[9] <= 3.0));
+    ++by_mode[static_cast<int>(row[9])];
+  }
+  CHECK_THAT(summary, Catch::Contains("    axial: " + std::to_string(by_mode[1]) + "\n"));
+  CHECK_THAT(summary, Catch::Contains("    bending: " + std::to_string(by_mode[2]) + "\n"));
+  CHECK_THAT(summary, Catch::Contains("    torsion: " + std::to_string(by_mode[3]) + "\n"));
   // The same events in fields.h5 (/events), for drawing the crack path from the HDF5 alone.
   const std::string py =
       "/usr/bin/python3 -c \"import h5py, numpy as np\n"

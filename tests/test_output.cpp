@@ -517,6 +517,22 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                            H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
                          }),
                     "refers to element 99");
+  // One past the last element (5 elements: index 5).
+  expect_user_error(edit("bond_end.h5",
+                         [](hid_t f) {
+                           H5 ds{H5Dopen2(f, "bonds", H5P_DEFAULT), H5Dclose};
+                           std::int32_t b[8] = {0, 1, 0, 2, 1, 3, 3, 5};
+                           H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
+                         }),
+                    "bond 3 refers to element 5, the sample has 5");
+  // A file of another format version.
+  const std::int64_t two = 2;
+  expect_user_error(edit("version.h5",
+                         [&](hid_t f) {
+                           H5 a{H5Aopen(f, "format_version", H5P_DEFAULT), H5Aclose};
+                           H5Awrite(a.id, H5T_NATIVE_INT64, &two);
+                         }),
+                    "sample format version 2, this granosim reads version 1");
   // Contents a deck would refuse, and a report that does not describe the datasets
   // (nothing of these may reach a run: an internal error, NaN outputs or nonsense).
   const auto put = [](hid_t f, const char* name, hid_t type, const void* data) {
@@ -568,6 +584,8 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   expect_user_error(set_attr("cmean.h5", "cardinal_mean", 6.0),
                     "group 'report' gives cardinal_mean 6, the datasets give 1.6");
   expect_user_error(set_attr("overlap.h5", "mean_overlap", 1e-6), "gives mean_overlap 1e-06");
+  expect_user_error(set_attr("phi.h5", "volume_fraction", 0.5),
+                    "group 'report' gives the volume fraction 0.5");
   expect_user_error(set_attr("surface.h5", "surface_fraction", 0.5), "gives surface_fraction 0.5");
   const std::int64_t hist[3] = {0, 3, 2};
   expect_user_error(

@@ -1,4 +1,4 @@
-# explicit list: a zero radius, beam indices out of range or equal
+# explicit list: a zero radius, beam indices out of range (one just past the end) or equal
 sample:
   source: list
   list:
@@ -11,6 +11,7 @@ sample:
       - [1, 1]
       - [2, 7]
       - [0, -1]
+      - [0, 3]
 beam:
   young_modulus: 100 GPa
   radius_ratio: 0.5

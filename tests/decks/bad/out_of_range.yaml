@@ -8,5 +8,7 @@ beam:
   poisson_ratio: 0.7
 integrator:
   safety: 0
+  damping: local
+  alpha: 1
 output:
   curve_every: 0
