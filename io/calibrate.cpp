@@ -64,7 +64,14 @@ class Calibrator {
       std::uint64_t seed = spec.seed;
       samples_.push_back(obtain_sample(spec, seed));
       seeds_.push_back(seed);
-      if (spec.source == SampleSource::file) break;  // one file: one sample
+      // One file, lattice or list is one sample: the seed does not change it (more copies
+      // would cost their runs and give a spread of exactly 0).
+      if (spec.source != SampleSource::random) {
+        if (cb.seeds > 1)
+          say(quiet_, "calibrate: sample.source is not random: one sample, not %lld\n",
+              static_cast<long long>(cb.seeds));
+        break;
+      }
     }
     const auto n = samples_.front().report.elements;
     if (n < 1000) {
@@ -229,12 +236,13 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   omp_set_num_threads(opt.threads > 0 ? opt.threads : default_threads());
   const auto t0 = std::chrono::steady_clock::now();
   const std::string dir = opt.out_dir.empty() ? default_out_dir(deck_path) : opt.out_dir;
-  Calibrator cal(config, dir, opt.quiet);
-  // The YAML fragment decks include.
+  // The YAML fragment decks include. Both targets are checked before the samples are built
+  // (minutes for 10 000-element packings).
   const std::string frag = cb.output.empty() ? (fs::path(dir) / "material.yaml").string()
                                              : cb.output;
   check_target(dir, true, "--out");
   if (!cb.output.empty()) check_target(frag, false, "calibrate.output");
+  Calibrator cal(config, dir, opt.quiet);
 
   // Steps 1–2, or the deck's beam parameters as they are (calibrate.elastic: false).
   const double target_nu = cb.poisson_ratio;
@@ -356,7 +364,8 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
     if (!nu_ok)
       y << "# NOT CONVERGED: nu_M missed the target by more than calibrate.poisson_tolerance ("
         << cb.poisson_tolerance << ") after " << cb.max_iterations
-        << " iterations; these values are the last iterate (granosim exited with code 4)\n";
+        << (cb.max_iterations == 1 ? " iteration" : " iterations")
+        << "; these values are the last iterate (granosim exited with code 4)\n";
     y << "beam:\n  young_modulus: " << g17(young)
       << "\n  poisson_ratio: " << g17(config.beam.poisson_ratio)
       << "\n  radius_ratio: " << g17(ratio) << "\n";
@@ -470,9 +479,9 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   say(opt.quiet, "calibrate: wrote %s (%.1f s)\n", frag.c_str(), wall);
   if (!nu_ok) {
     std::fprintf(stderr,
-                 "granosim: calibrate: nu_M did not reach the tolerance in %lld iterations "
+                 "granosim: calibrate: nu_M did not reach the tolerance in %lld iteration%s "
                  "(the fragment says so; exit code 4)\n",
-                 static_cast<long long>(cb.max_iterations));
+                 static_cast<long long>(cb.max_iterations), cb.max_iterations == 1 ? "" : "s");
     return 4;
   }
   return 0;

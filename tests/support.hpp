@@ -3,6 +3,8 @@
 
 #include <array>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,14 @@
 #include "core/scene/assemble.hpp"
 
 namespace granosim::test {
+
+// A whole file's bytes ("" when it cannot be read).
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 // The paper's target numbers: ../shared/reference/andre2013.yaml beside the checkout where
 // the project's shared folder is present, else the copy committed in tests/reference (kept

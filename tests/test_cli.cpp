@@ -16,6 +16,7 @@
 #include "cli_support.hpp"
 #include "io/csv.hpp"
 #include "io/deck.hpp"
+#include "support.hpp"
 
 namespace fs = std::filesystem;
 
@@ -31,12 +32,7 @@ std::string scratch(const std::string& name) {
   return d.string();
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using granosim::test::slurp;
 
 }  // namespace
 

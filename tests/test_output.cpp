@@ -26,6 +26,7 @@
 #include "io/fields.hpp"
 #include "io/sample_file.hpp"
 #include "io/summary.hpp"
+#include "support.hpp"
 
 namespace fs = std::filesystem;
 using namespace granosim;
@@ -48,12 +49,7 @@ struct TempDir {
   std::string file(const std::string& name) const { return (path / name).string(); }
 };
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using granosim::test::slurp;
 
 bool have_h5py() { return std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") == 0; }
 

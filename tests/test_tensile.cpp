@@ -72,6 +72,7 @@ Micro calibrated_micro() {
 
 using granosim::test::Cli;
 using granosim::test::run_cli;
+using granosim::test::slurp;
 
 std::string scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("granosim_test_tensile_" + name);
@@ -169,6 +170,20 @@ TEST_CASE("tensile: calibrated silica parameters give E_M and nu_M on a CI-sized
   CHECK(r.poisson_ratio == Approx(target_nu).epsilon(0.03));
 }
 
+TEST_CASE("tensile: a calibration that misses the nu_M tolerance exits 4 and says so",
+          "[tensile][cli]") {
+  // One iteration for a tolerance of 1e-6: the last iterate is written, marked, exit code 4.
+  const std::string out = scratch("not_converged");
+  const Cli r = calibrate_small(
+      "--set calibrate.max_iterations=1 --set calibrate.poisson_tolerance=1e-6 --threads 1", out);
+  INFO(r.output);
+  CHECK(r.code == 4);
+  CHECK_THAT(r.output, Catch::Contains("nu_M did not reach the tolerance in 1 iteration "));
+  CHECK_THAT(slurp(out + "/material.yaml"),
+             Catch::Contains("# NOT CONVERGED") && Catch::Contains("after 1 iteration;"));
+  CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("poisson_converged: false"));
+}
+
 TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 2",
           "[tensile][cli]") {
   SECTION("unreachable Poisson ratio target") {
@@ -192,6 +207,7 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
       CHECK(r.code == 2);
       CHECK_THAT(r.output, Catch::Contains("calibrate.output: '" + frag + "'"));
       CHECK_THAT(r.output, !Catch::Contains("step 1"));  // before any tensile run
+      CHECK_THAT(r.output, !Catch::Contains("building sample"));  // and before any packing
       CHECK_FALSE(fs::exists(out));
     }
     fs::remove(blocker);
