@@ -505,22 +505,17 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   // checks with numbers that print the same).
   expect_user_error(edit("float32.h5", [&](hid_t f) { remake_radius(f, 5, H5T_IEEE_F32LE, true); }),
                     "dataset 'radius' holds 32-bit floats, expected 64-bit");
-  // Bond index out of range.
-  expect_user_error(edit("bond.h5",
-                         [](hid_t f) {
-                           H5 ds{H5Dopen2(f, "bonds", H5P_DEFAULT), H5Dclose};
-                           std::int32_t b[8] = {0, 1, 0, 2, 1, 3, 3, 99};
-                           H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
-                         }),
-                    "refers to element 99");
-  // One past the last element (5 elements: index 5).
-  expect_user_error(edit("bond_end.h5",
-                         [](hid_t f) {
-                           H5 ds{H5Dopen2(f, "bonds", H5P_DEFAULT), H5Dclose};
-                           std::int32_t b[8] = {0, 1, 0, 2, 1, 3, 3, 5};
-                           H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
-                         }),
-                    "bond 3 refers to element 5, the sample has 5");
+  // Bond index out of range: far out, and one past the last element (5 elements: index 5).
+  for (const std::int32_t last : {99, 5}) {
+    const std::string name = "bond" + std::to_string(last) + ".h5";
+    expect_user_error(edit(name,
+                           [last](hid_t f) {
+                             H5 ds{H5Dopen2(f, "bonds", H5P_DEFAULT), H5Dclose};
+                             const std::int32_t b[8] = {0, 1, 0, 2, 1, 3, 3, last};
+                             H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
+                           }),
+                      "bond 3 refers to element " + std::to_string(last) + ", the sample has 5");
+  }
   // A file of another format version.
   const std::int64_t two = 2;
   expect_user_error(edit("version.h5",
