@@ -201,7 +201,8 @@ const KeyDecl kKeys[] = {
     {"calibrate.strength", K::number, D::pressure, "50e6", "(0, inf)",
      "target macroscopic tensile failure stress"},
     {"calibrate.seeds", K::integer, D::none, "4", "[1, 100]",
-     "independent samples: seeds sample.seed, sample.seed + 1, ..."},
+     "independent samples: seeds sample.seed, sample.seed + 1, ... (random packings; a "
+     "lattice, list or file is one sample)"},
     {"calibrate.radius_ratio_min", K::number, D::none, "0.1", "(0, 2]",
      "lower end of the radius-ratio search"},
     {"calibrate.radius_ratio_max", K::number, D::none, "1.5", "(0, 2]",
