@@ -401,6 +401,17 @@ TEST_CASE("cli: a killed run keeps its test records and failure events so far", 
   const auto test = granosim::read_csv(out + "/test.csv", cols);
   CHECK(cols[3] == "load_N");
   CHECK(test.size() > 10);
+  // The columns hold what they name: the stress is the load over the deck's cross-section
+  // (radius 10 um), and the imbalance (half the difference of the grips' loads) is not the load.
+  REQUIRE(cols[5] == "stress_Pa");
+  const double area = std::numbers::pi * 1e-5 * 1e-5;
+  bool differ = false;
+  for (const auto& row : test) {
+    CHECK(row[5] == Approx(row[3] / area).epsilon(1e-12));
+    CHECK(row[4] >= 0.0);
+    differ = differ || row[4] != std::abs(row[3]);
+  }
+  CHECK(differ);
   const auto critical = granosim::read_csv(out + "/critical_elements.csv", cols);
   CHECK(critical.size() >= 1);
   const auto broken = granosim::read_csv(out + "/broken_beams.csv", cols);

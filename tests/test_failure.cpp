@@ -640,6 +640,58 @@ TEST_CASE("failure: Rankine stage on a beam under tension + bending + torsion", 
   }
 }
 
+// Each field of an event lands in the column its header names, and the criterion and mode
+// codes are the documented ones (failure.hpp): fields with distinct values, so that two
+// swapped columns cannot pass.
+TEST_CASE("failure: event rows put each field under its own header", "[failure][output]") {
+  const BrokenBeamEvent b{11,
+                          2.5e-9,
+                          17,
+                          101,
+                          202,
+                          Vec3(1e-6, 2e-6, 3e-6),
+                          CriterionKind::rankine,
+                          BreakMode::torsion,
+                          6.5e7};
+  const auto bcols = broken_beam_columns();
+  const auto brow = broken_beam_row(b);
+  REQUIRE(brow.size() == bcols.size());
+  const std::vector<std::pair<std::string, double>> bwant = {
+      {"step", 11.0},      {"time_s", 2.5e-9}, {"beam", 17.0},      {"element1", 101.0},
+      {"element2", 202.0}, {"x_m", 1e-6},      {"y_m", 2e-6},       {"z_m", 3e-6},
+      {"criterion", 2.0},  {"mode", 3.0},      {"stress_Pa", 6.5e7}};
+  for (const auto& [name, value] : bwant) {
+    INFO(name);
+    const auto at = std::find(bcols.begin(), bcols.end(), name);
+    REQUIRE(at != bcols.end());
+    CHECK(brow[static_cast<std::size_t>(at - bcols.begin())] == value);
+  }
+  FailureLog log;
+  log.broken = {b};
+  CHECK(broken_beam_rows(log) == std::vector<std::vector<double>>{brow});
+  BrokenBeamEvent h = b;
+  h.criterion = CriterionKind::hydrostatic;
+  h.mode = BreakMode::bending;
+  CHECK(broken_beam_row(h)[8] == 1.0);
+  CHECK(broken_beam_row(h)[9] == 2.0);
+
+  const CriticalElementEvent c{13, 3.5e-9, 303, 4, Vec3(4e-6, 5e-6, 6e-6), 4.1e7};
+  const auto ccols = critical_element_columns();
+  const auto crow = critical_element_row(c);
+  REQUIRE(crow.size() == ccols.size());
+  const std::vector<std::pair<std::string, double>> cwant = {
+      {"step", 13.0}, {"time_s", 3.5e-9}, {"element", 303.0},       {"x_m", 4e-6},
+      {"y_m", 5e-6},  {"z_m", 6e-6},      {"mean_stress_Pa", 4.1e7}};
+  for (const auto& [name, value] : cwant) {
+    INFO(name);
+    const auto at = std::find(ccols.begin(), ccols.end(), name);
+    REQUIRE(at != ccols.end());
+    CHECK(crow[static_cast<std::size_t>(at - ccols.begin())] == value);
+  }
+  log.critical = {c};
+  CHECK(critical_element_rows(log) == std::vector<std::vector<double>>{crow});
+}
+
 // ---- (f) thread-count determinism --------------------------------------------------------
 
 TEST_CASE("failure: hydrostatic stage gives identical results for 1 and 2 threads",
