@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/sample/sample.hpp"
@@ -52,6 +54,20 @@ double worst_linear_deviation(const std::vector<TestRecord>& rec) {
   double worst = 0.0;
   for (const auto& r : rec) worst = std::max(worst, std::abs(r.stress - slope * r.strain));
   return worst / smax;
+}
+
+// Slopes through the origin of stress and of −lateral strain against strain over the records
+// of positive strain, up to (not including) the first above `cap` Pa.
+std::pair<double, double> origin_slopes(const std::vector<TestRecord>& rec, double cap) {
+  double sxx = 0.0, sxy = 0.0, slat = 0.0;
+  for (const auto& r : rec) {
+    if (r.strain <= 0.0) continue;
+    if (r.stress > cap) break;
+    sxx += r.strain * r.strain;
+    sxy += r.strain * r.stress;
+    slat += r.strain * r.lateral_strain;
+  }
+  return {sxy / sxx, -slat / sxx};
 }
 
 }  // namespace
@@ -115,6 +131,24 @@ TEST_CASE("mechanical: the progress fraction is the share of max_strain reached"
   INFO("last strain " << last << ", progress " << test->progress(sim));
   CHECK(test->progress(sim) == Approx(last / c.test.max_strain).epsilon(0.05));
   CHECK(test->progress(sim) < 0.5);
+
+  // The fitted figures of a failed test (mechanical_test.cpp): the peak is the largest
+  // recorded stress; E_M and nu_M are fitted over the records before the first above half the
+  // peak, and that window matters (the records past the peak would pull E_M down by far more).
+  const auto& rec = test->records();
+  const TestResult res = test->result();
+  const auto peak = std::max_element(
+      rec.begin(), rec.end(), [](const auto& a, const auto& b) { return a.stress < b.stress; });
+  CHECK(res.peak_stress == peak->stress);
+  CHECK(res.peak_strain == peak->strain);
+  const auto [E, nu] = origin_slopes(rec, 0.5 * res.peak_stress);
+  CHECK(res.young_modulus == Approx(E).epsilon(1e-12));
+  CHECK(res.modulus == res.young_modulus);
+  CHECK(res.poisson_ratio == Approx(nu).epsilon(1e-12));
+  const double everything = origin_slopes(rec, std::numeric_limits<double>::infinity()).first;
+  INFO("E_M " << E << " Pa, over all records " << everything << " Pa");
+  CHECK(everything < 0.9 * E);
+  CHECK(origin_slopes(rec, 0.6 * res.peak_stress).first != Approx(E).epsilon(1e-9));
 }
 
 TEST_CASE(
