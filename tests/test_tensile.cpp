@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -87,14 +88,35 @@ Cli calibrate_small(const std::string& args, const std::string& out) {
                  args + " --out " + out);
 }
 
-// granosim calibrate on decks/calibrate_failure.yaml, the failure step alone, on one sample
-// of 2 000 elements at 2 thresholds, into the fragment frag.
-Cli calibrate_failure_small(const std::string& frag, const std::string& out) {
+// granosim calibrate on decks/calibrate_failure.yaml, the failure step alone, on samples of
+// 2 000 elements at the deck's threshold_min and threshold_max (24 and 36 MPa) and `count`
+// thresholds between, into the fragment frag.
+Cli calibrate_failure_small(const std::string& frag, const std::string& out, int seeds = 1,
+                            int count = 2) {
   return run_cli("calibrate " + kSource +
                  "/decks/calibrate_failure.yaml --set sample.elements=2000"
-                 " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
-                 " --set calibrate.output=" +
-                 frag + " --threads 2 --quiet --out " + out);
+                 " --set calibrate.seeds=" +
+                 std::to_string(seeds) +
+                 " --set calibrate.threshold_count=" + std::to_string(count) +
+                 " --set calibrate.output=" + frag + " --threads 2 --quiet --out " + out);
+}
+
+struct FitLine {
+  double slope, intercept, r2;
+};
+
+// Least-squares line through (xs, ys) and its coefficient of determination.
+FitLine least_squares(const std::vector<double>& xs, const std::vector<double>& ys) {
+  const double n = static_cast<double>(xs.size());
+  const double mx = std::accumulate(xs.begin(), xs.end(), 0.0) / n;
+  const double my = std::accumulate(ys.begin(), ys.end(), 0.0) / n;
+  double sxy = 0.0, sxx = 0.0, syy = 0.0;
+  for (std::size_t k = 0; k < xs.size(); ++k) {
+    sxy += (xs[k] - mx) * (ys[k] - my);
+    sxx += (xs[k] - mx) * (xs[k] - mx);
+    syy += (ys[k] - my) * (ys[k] - my);
+  }
+  return {sxy / sxx, my - sxy / sxx * mx, sxy * sxy / (sxx * syy)};
 }
 
 }  // namespace
@@ -271,7 +293,8 @@ TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold
       return text;
     };
     const std::string before = beam_part(frag);
-    const Cli r = calibrate_failure_small(frag, out);
+    // Two samples (seeds 1 and 2) at three thresholds: 24, 30, 36 MPa.
+    const Cli r = calibrate_failure_small(frag, out, 2, 3);
     INFO(r.output);
     REQUIRE(r.code == 0);
     CHECK(beam_part(frag) == before);
@@ -285,8 +308,44 @@ TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold
           Approx(50e6));
     std::vector<std::string> cols;
     const auto rows = read_csv(out + "/calibration_failure.csv", cols);
-    CHECK(rows.size() == 2);  // 2 thresholds x 1 sample
-    CHECK(cols[2] == "failure_stress_Pa");
+    REQUIRE(rows.size() == 6);  // 3 thresholds x 2 samples, threshold by threshold
+    REQUIRE(cols == std::vector<std::string>{"hydrostatic_threshold_Pa", "seed",
+                                             "failure_stress_Pa", "wall_time_s"});
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      CHECK(rows[k][0] == Approx(24e6 + 6e6 * static_cast<double>(k / 2)).epsilon(1e-12));
+      CHECK(rows[k][1] == static_cast<double>(1 + k % 2));  // the deck's seed, then the next
+    }
+    // The written line is the least-squares line of the mean strength at each threshold,
+    // R² that of all the runs, the spread that of the per-sample solutions for 50 MPa.
+    std::vector<double> tx, mean_y, all_x, all_y, solutions;
+    for (std::size_t k = 0; k < rows.size(); k += 2) {
+      tx.push_back(rows[k][0]);
+      mean_y.push_back(0.5 * (rows[k][2] + rows[k + 1][2]));
+    }
+    for (const auto& row : rows) {
+      all_x.push_back(row[0]);
+      all_y.push_back(row[2]);
+    }
+    for (std::size_t seed = 0; seed < 2; ++seed) {
+      std::vector<double> sx, sy;
+      for (std::size_t k = seed; k < rows.size(); k += 2) {
+        sx.push_back(rows[k][0]);
+        sy.push_back(rows[k][2]);
+      }
+      const FitLine l = least_squares(sx, sy);
+      solutions.push_back((50e6 - l.intercept) / l.slope);
+    }
+    const FitLine mean_line = least_squares(tx, mean_y);
+    CHECK(s["failure_slope"].as<double>() == Approx(mean_line.slope).epsilon(1e-12));
+    CHECK(s["failure_intercept_Pa"].as<double>() ==
+          Approx(mean_line.intercept).epsilon(1e-9).margin(1.0));
+    const FitLine all = least_squares(all_x, all_y);
+    CHECK(s["failure_r2"].as<double>() == Approx(all.r2).epsilon(1e-12));
+    CHECK(all.r2 != Approx(mean_line.r2).epsilon(1e-6));  // the two R² differ here
+    CHECK(s["threshold_per_sample_std_Pa"].as<double>() ==
+          Approx(std::abs(solutions[0] - solutions[1]) / std::sqrt(2.0)).epsilon(1e-9));
+    CHECK(s["samples"].as<int>() == 2);
+    CHECK_THAT(slurp(frag), Catch::Contains("(seeds 1-2) at thresholds 24, 30, 36 MPa"));
     // A fragment whose beam part is not the deck's beam is refused, and left as it was.
     std::ofstream(frag) << "beam:\n  young_modulus: 1e11\n  radius_ratio: 0.5\n";
     const Cli bad = calibrate_failure_small(frag, scratch("calibrate_failure_bad"));
