@@ -225,6 +225,33 @@ void check_target(const fs::path& p, bool directory, const std::string& key) {
 
 }  // namespace
 
+RootResult illinois_root(const std::function<double(double)>& f, double a, double fa, double b,
+                         double fb, double tolerance, std::int64_t max_iterations) {
+  RootResult r;
+  int side = 0;  // which end moved last: −1 b, +1 a
+  while (r.evaluations < max_iterations) {
+    r.x = (a * fb - b * fa) / (fb - fa);
+    r.fx = f(r.x);
+    ++r.evaluations;
+    if (std::abs(r.fx) <= tolerance) {
+      r.converged = true;
+      break;
+    }
+    if (r.fx * fb > 0.0) {
+      b = r.x;
+      fb = r.fx;
+      if (side == -1) fa *= 0.5;
+      side = -1;
+    } else {
+      a = r.x;
+      fa = r.fx;
+      if (side == 1) fb *= 0.5;
+      side = 1;
+    }
+  }
+  return r;
+}
+
 int calibrate_config(const RunConfig& config, const std::string& deck_path,
                      const std::string& command_line, const RunOptions& opt) {
   const auto& cb = config.calibrate;
@@ -265,25 +292,14 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
       throw UserError(os.str());
     }
     Elastic best;
-    int side = 0;
-    for (std::int64_t it = 0; it < cb.max_iterations; ++it) {
-      ratio = (a * fb - b * fa) / (fb - fa);
-      best = cal.elastic(ratio, E0);
-      const double f = best.poisson.mean - target_nu;
-      if (std::abs(f) <= cb.poisson_tolerance) break;
-      if (f * fb > 0.0) {
-        b = ratio;
-        fb = f;
-        if (side == -1) fa *= 0.5;
-        side = -1;
-      } else {
-        a = ratio;
-        fa = f;
-        if (side == 1) fb *= 0.5;
-        side = 1;
-      }
-    }
-    nu_ok = std::abs(best.poisson.mean - target_nu) <= cb.poisson_tolerance;
+    const RootResult root = illinois_root(
+        [&](double x) {
+          best = cal.elastic(x, E0);
+          return best.poisson.mean - target_nu;
+        },
+        a, fa, b, fb, cb.poisson_tolerance, cb.max_iterations);
+    ratio = root.x;
+    nu_ok = root.converged;
     // Step 2: exact rescaling of E_μ.
     young = E0 * cb.young_modulus / best.young.mean;
     say(opt.quiet, "calibrate: step 2, E_mu = %.6g Pa (rescaled for E_M = %.4g Pa); check:\n",

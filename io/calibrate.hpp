@@ -1,12 +1,27 @@
 // `granosim calibrate` (DESIGN.md 4): fit the beam parameters to macroscopic targets.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <string>
 
 #include "core/state/config.hpp"
 #include "io/runner.hpp"
 
 namespace granosim {
+
+// A root of f by regula falsi, Illinois variant: f(a) = fa and f(b) = fb of opposite signs (or
+// one of them 0) are given; each iteration evaluates f once at the secant point of the
+// bracket, keeps the sign change, and halves the stored value at the end that stayed put two
+// iterations running (plain regula falsi stalls there on a convex f). Stops when |f| <=
+// tolerance or after max_iterations evaluations; x is then the last point evaluated.
+struct RootResult {
+  double x = 0.0, fx = 0.0;
+  std::int64_t evaluations = 0;
+  bool converged = false;
+};
+RootResult illinois_root(const std::function<double(double)>& f, double a, double fa, double b,
+                         double fb, double tolerance, std::int64_t max_iterations);
 
 // 1. radius_ratio for the target ν_M (ν_M does not depend on E_μ): regula falsi on the mean
 //    over `calibrate.seeds` samples; 2. E_μ rescaled exactly for the target E_M (every beam

@@ -19,6 +19,7 @@
 #include "cli_support.hpp"
 #include "core/sample/sample.hpp"
 #include "core/scene/mechanical_test.hpp"
+#include "io/calibrate.hpp"
 #include "io/csv.hpp"
 #include "io/deck.hpp"
 #include "support.hpp"
@@ -120,6 +121,68 @@ FitLine least_squares(const std::vector<double>& xs, const std::vector<double>& 
 }
 
 }  // namespace
+
+// The radius-ratio search of calibrate step 1 on closed forms (ν_M of a sample is smooth and
+// monotone in the ratio, like these).
+TEST_CASE("tensile: the Illinois root search converges where plain regula falsi stalls",
+          "[tensile][calibrate]") {
+  // A line: the first secant point is the root.
+  std::vector<double> xs;
+  auto line = [&](double x) {
+    xs.push_back(x);
+    return 2.0 * x - 1.0;
+  };
+  RootResult r = illinois_root(line, 0.0, -1.0, 2.0, 3.0, 1e-12, 10);
+  CHECK(r.converged);
+  CHECK(r.evaluations == 1);
+  CHECK(r.x == Approx(0.5).epsilon(1e-15));
+  CHECK(xs == std::vector<double>{r.x});
+
+  // x^10 − 0.5 on [0, 1]: plain regula falsi keeps b = 1 and creeps up from the left by
+  // about 1e-3 per step; the halving of the stale end converges in a few tens.
+  const auto convex = [](double x) { return std::pow(x, 10) - 0.5; };
+  const double root = std::pow(0.5, 0.1);
+  r = illinois_root(convex, 0.0, -0.5, 1.0, 0.5, 1e-12, 100);
+  INFO(r.evaluations << " evaluations");
+  CHECK(r.converged);
+  CHECK(std::abs(r.fx) <= 1e-12);
+  CHECK(r.fx == convex(r.x));
+  CHECK(r.x == Approx(root).epsilon(1e-11));
+  CHECK(r.evaluations <= 20);
+  // The same with the roles of the ends swapped (a falling function).
+  const RootResult m =
+      illinois_root([&](double x) { return -convex(x); }, 0.0, 0.5, 1.0, -0.5, 1e-12, 100);
+  CHECK(m.converged);
+  CHECK(m.x == Approx(root).epsilon(1e-11));
+  CHECK(m.evaluations == r.evaluations);
+  // The iterate mirrored: 1 − x with its root at 1 − root.
+  const RootResult flip =
+      illinois_root([&](double x) { return convex(1.0 - x); }, 0.0, 0.5, 1.0, -0.5, 1e-12, 100);
+  CHECK(flip.converged);
+  CHECK(flip.x == Approx(1.0 - root).epsilon(1e-11));
+  CHECK(flip.evaluations <= 20);
+
+  // Out of iterations: not converged, the last point evaluated returned.
+  xs.clear();
+  r = illinois_root(
+      [&](double x) {
+        xs.push_back(x);
+        return convex(x);
+      },
+      0.0, -0.5, 1.0, 0.5, 1e-12, 3);
+  CHECK_FALSE(r.converged);
+  CHECK(r.evaluations == 3);
+  REQUIRE(xs.size() == 3);
+  CHECK(r.x == xs.back());
+  // Hand iterates: 0.5 (secant of the bracket), then the secant of [0.5, 1]; the third
+  // halves f(1) = 0.5 to 0.25 because the right end stayed put twice.
+  CHECK(xs[0] == 0.5);
+  const double f0 = convex(0.5);
+  const double x1 = (0.5 * 0.5 - 1.0 * f0) / (0.5 - f0);
+  CHECK(xs[1] == Approx(x1).epsilon(1e-15));
+  const double f1 = convex(x1);
+  CHECK(xs[2] == Approx((x1 * 0.25 - 1.0 * f1) / (0.25 - f1)).epsilon(1e-15));
+}
 
 TEST_CASE("tensile: E_M scales exactly with E_mu, nu_M does not move", "[tensile]") {
   const OneThread one_thread;
