@@ -269,6 +269,18 @@ TEST_CASE("tensile: a calibration that misses the nu_M tolerance exits 4 and say
   CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("poisson_converged: false"));
 }
 
+// A calibration run that blows up ends calibrate like a run (exit 3, the guard's message), and
+// with nothing written: its figures would come from a blown-up state.
+TEST_CASE("tensile: calibrate stops with exit code 3 on a numerical blow-up", "[tensile][cli]") {
+  const std::string out = scratch("calibrate_unstable");
+  const Cli r = calibrate_small("--set integrator.safety=0.9 --threads 1 --quiet", out);
+  INFO(r.output);
+  CHECK(r.code == 3);
+  CHECK_THAT(r.output, Catch::Contains("granosim: numerical failure: numerical instability"));
+  CHECK_THAT(r.output, Catch::Contains("integrator.safety"));
+  CHECK_FALSE(fs::exists(out));
+}
+
 TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 2",
           "[tensile][cli]") {
   SECTION("unreachable Poisson ratio target") {
