@@ -389,6 +389,62 @@ TEST_CASE("resolved text reloads to the same configuration", "[deck]") {
   fs::remove_all(dir);
 }
 
+// Paths in a deck file are relative to that file's directory (an include's to the include's),
+// paths given with --set to the working directory, as a shell user expects.
+TEST_CASE("file paths are relative to the deck file naming them or to the working directory",
+          "[deck]") {
+  const fs::path dir = scratch_dir();
+  fs::create_directories(dir / "decks" / "frag");
+  fs::create_directories(dir / "work" / "data");
+  for (const fs::path& p : {dir / "decks" / "frag" / "s.h5", dir / "work" / "data" / "s.h5"})
+    std::ofstream(p) << "only existence is checked here\n";
+  write_file(dir / "decks" / "frag", "file.yaml",
+             "sample: {source: file, file: s.h5, size: [4 um, 4 um, 4 um]}\n"
+             "calibrate: {output: out/material.yaml}\n");
+  const fs::path deck = write_file(dir / "decks", "deck.yaml",
+                                   "include: [frag/file.yaml]\n"
+                                   "beam: {young_modulus: 100 GPa, radius_ratio: 0.5}\n");
+  const fs::path saved = fs::current_path();
+  fs::current_path(dir / "work");
+  const DeckResult in_file = load_deck(deck.string());
+  const DeckResult by_set =
+      load_deck(deck.string(), {"sample.file=data/s.h5", "calibrate.output=cal/material.yaml"});
+  fs::current_path(saved);
+  CHECK(in_file.config.sample.file == (dir / "decks" / "frag" / "s.h5").lexically_normal());
+  CHECK(in_file.config.calibrate.output ==
+        (dir / "decks" / "frag" / "out" / "material.yaml").lexically_normal());
+  CHECK(by_set.config.sample.file == (dir / "work" / "data" / "s.h5").lexically_normal());
+  CHECK(by_set.config.calibrate.output ==
+        (dir / "work" / "cal" / "material.yaml").lexically_normal());
+  fs::remove_all(dir);
+}
+
+// `none` unsets a number key that has no default, e.g. one that an include sets and that
+// contradicts the deck's choice; a key with a default or a required one does not take it.
+TEST_CASE("the word none unsets a number key without a default", "[deck]") {
+  const fs::path dir = scratch_dir();
+  write_file(dir, "radius.yaml", "sample: {mean_radius: 0.2 um}\n");
+  const fs::path deck =
+      write_file(dir, "deck.yaml",
+                 "include: [radius.yaml]\n"
+                 "sample: {source: random, size: [4 um, 4 um, 4 um], elements: 500}\n"
+                 "beam: {young_modulus: 100 GPa, radius_ratio: 0.5}\n");
+  CHECK(any_contains(deck_errors(deck.string()), "contradictory settings"));
+  const DeckResult r = load_deck(deck.string(), {"sample.mean_radius=none"});
+  CHECK(r.config.sample.elements == 500);
+  CHECK(r.config.sample.mean_radius == 0.0);
+  const fs::path plain = write_file(dir, "plain.yaml",
+                                    "sample: {source: random, size: [4 um, 4 um, 4 um], "
+                                    "elements: 500, mean_radius: none}\n"
+                                    "beam: {young_modulus: 100 GPa, radius_ratio: 0.5}\n");
+  CHECK(load_deck(plain.string()).config.sample.mean_radius == 0.0);
+  CHECK(any_contains(deck_errors(plain.string(), {"sample.radius_dispersion=none"}),
+                     "sample.radius_dispersion: expected a number"));
+  CHECK(any_contains(deck_errors(plain.string(), {"beam.radius_ratio=none"}),
+                     "beam.radius_ratio: expected a number"));
+  fs::remove_all(dir);
+}
+
 TEST_CASE("schema text lists every declared key with its default", "[deck]") {
   const std::string text = schema_text();
   REQUIRE(deck_keys().size() > 60);
