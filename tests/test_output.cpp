@@ -16,10 +16,12 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "core/model/failure.hpp"
 #include "core/state/error.hpp"
 #include "core/state/state.hpp"
 #include "io/csv.hpp"
@@ -214,6 +216,11 @@ TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "
     Beams other = beams;
     std::swap(other.first[0], other.second[0]);
     CHECK_THROWS_AS(w.write(200, 2e-6, el, other, ms, cs, bs), InternalError);
+    // The failure events, with criterion and mode codes that differ (rankine 2, torsion 3).
+    FailureLog log;
+    log.broken.push_back(BrokenBeamEvent{123, 1.23e-6, 1, 11, 12, Vec3(1e-6, 2e-6, 3e-6),
+                                         CriterionKind::rankine, BreakMode::torsion, 5e7});
+    w.write_events(log);
     w.close();
   }
 
@@ -272,8 +279,49 @@ TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "
   CHECK(read_all<std::int64_t>(f.id, s + "broken_step", H5T_NATIVE_INT64) ==
         std::vector<std::int64_t>{-1, 123, -1});
 
+  CHECK(read_all<std::int64_t>(f.id, "/snapshots/000000/broken_step", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>(3, -1));
+  CHECK(read_all<std::int32_t>(f.id, "/connectivity/vertices", H5T_NATIVE_INT32) ==
+        std::vector<std::int32_t>{0, 1, 2, 3});
+  CHECK(read_all<std::uint8_t>(f.id, "/events/broken/criterion", H5T_NATIVE_UINT8) ==
+        std::vector<std::uint8_t>{2});
+  CHECK(read_all<std::uint8_t>(f.id, "/events/broken/mode", H5T_NATIVE_UINT8) ==
+        std::vector<std::uint8_t>{3});
+  CHECK(read_all<std::int64_t>(f.id, "/events/broken/elements", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{11, 12});
+
   // XDMF: both times, the dataset paths, both topologies.
   const std::string xmf = slurp(dir.file("fields.xmf"));
+  // Every data item names an existing dataset with the dimensions given, and every attribute
+  // the dataset of its own name; the topologies count the elements and the beams.
+  const std::regex item("<DataItem Dimensions=\"([0-9 ]+)\"[^>]*>fields\\.h5:([^<]+)</DataItem>");
+  int items = 0;
+  for (auto it = std::sregex_iterator(xmf.begin(), xmf.end(), item); it != std::sregex_iterator();
+       ++it, ++items) {
+    std::istringstream d((*it)[1].str());
+    std::vector<hsize_t> want;
+    for (hsize_t v; d >> v;) want.push_back(v);
+    INFO((*it)[0].str());
+    CHECK(dims_of(f.id, (*it)[2].str()) == want);
+  }
+  CHECK(items == 2 * 12);  // per snapshot: 8 element items, 4 beam items
+  const std::regex attr(
+      "<Attribute Name=\"(\\w+)\"[^>]*>\\s*<DataItem[^>]*>[^<]*/(\\w+)</DataItem>");
+  int attrs = 0;
+  for (auto it = std::sregex_iterator(xmf.begin(), xmf.end(), attr); it != std::sregex_iterator();
+       ++it, ++attrs)
+    CHECK((*it)[1].str() == (*it)[2].str());
+  CHECK(attrs == 2 * 8);
+  CHECK_THAT(xmf, Catch::Contains("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"4\" "
+                                  "NodesPerElement=\"1\">"));
+  CHECK_THAT(xmf, Catch::Contains("<Topology TopologyType=\"Polyline\" NumberOfElements=\"3\" "
+                                  "NodesPerElement=\"2\">"));
+  CHECK_THAT(
+      xmf, Catch::Contains("<Attribute Name=\"intact\" AttributeType=\"Scalar\" Center=\"Cell\">"));
+  CHECK_THAT(xmf, Catch::Contains("<Attribute Name=\"broken_step\" AttributeType=\"Scalar\" "
+                                  "Center=\"Cell\">"));
+  CHECK_THAT(
+      xmf, Catch::Contains("<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">"));
   CHECK_THAT(xmf, Catch::Contains("CollectionType=\"Temporal\""));
   CHECK_THAT(xmf, Catch::Contains("<Time Value=\"0\"/>"));
   CHECK_THAT(xmf, Catch::Contains("<Time Value=\"" + format_double(1.23e-6) + "\"/>"));
@@ -634,7 +682,12 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   s.set("results.curve", std::vector<double>{0.1, 1e-300, -2.5});
   s.set("results.counts", std::vector<std::int64_t>{0, 7, 1234567890123});
   s.set("results.nothing", std::numeric_limits<double>::quiet_NaN());
+  s.set("results.above", std::numeric_limits<double>::infinity());
+  s.set("results.below", -std::numeric_limits<double>::infinity());
   s.set("results.E_M_Pa", 73e9);  // replaced in place
+  CHECK(Summary{}.to_yaml() == "{}\n");  // an empty summary is still a YAML map
+  CHECK_THAT(s.to_yaml(),
+             Catch::Contains("  above: .inf\n") && Catch::Contains("  below: -.inf\n"));
   CHECK(s.has("results.critical.load_N"));
   CHECK(!s.has("results.critical.depth_m"));
   CHECK_THROWS_AS(s.set("title.sub", 1.0), InternalError);
@@ -674,7 +727,7 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
   for (const auto& kv : y["results"]) results.push_back(kv.first.as<std::string>());
   CHECK(top == std::vector<std::string>{"title", "results", "performance"});
   CHECK(results == std::vector<std::string>{"E_M_Pa", "nu_M", "critical", "flags", "curve",
-                                            "counts", "nothing"});
+                                            "counts", "nothing", "above", "below"});
 
   CHECK_THROWS_AS(s.write(dir.file("no/such/dir/summary.yaml")), UserError);
 }
