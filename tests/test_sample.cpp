@@ -183,6 +183,41 @@ TEST_CASE("list sample keeps given beams and checks them", "[sample]") {
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.list.elements"));
 }
 
+// The report's radius and overlap figures on hand-made samples (closed forms).
+TEST_CASE("sample report: radius spread and overlaps of hand-made samples", "[sample]") {
+  Sample far;  // radii 1, 2, 3 um, far apart: population standard deviation sqrt(2/3) um
+  far.position = {Vec3(0, 0, 0), Vec3(10e-6, 0, 0), Vec3(20e-6, 0, 0)};
+  far.radius = {1e-6, 2e-6, 3e-6};
+  compute_report(far);
+  CHECK(far.report.radius_mean == Approx(2e-6));
+  CHECK(far.report.radius_min == 1e-6);
+  CHECK(far.report.radius_max == 3e-6);
+  CHECK(far.report.radius_std == Approx(std::sqrt(2.0 / 3.0) * 1e-6).epsilon(1e-12));
+  CHECK(far.report.max_overlap == 0.0);
+  Sample row;  // r = 1 um at x = 0, 1.9, 3.7 um: overlaps 0.1 and 0.2 um
+  row.position = {Vec3(0, 0, 0), Vec3(1.9e-6, 0, 0), Vec3(3.7e-6, 0, 0)};
+  row.radius = {1e-6, 1e-6, 1e-6};
+  compute_report(row);
+  CHECK(row.report.max_overlap == Approx(0.2e-6).epsilon(1e-9));
+  CHECK(row.report.mean_overlap == Approx(0.15e-6).epsilon(1e-9));
+  CHECK(row.report.radius_std == 0.0);
+}
+
+// Degenerate triangulations still bond: two elements (one edge), three (a triangle); a
+// non-positive hull factor is refused by name.
+TEST_CASE("Delaunay bonding of two and three elements", "[sample]") {
+  Sample s;
+  s.position = {Vec3(0, 0, 0), Vec3(2e-6, 0, 0)};
+  s.radius = {1e-6, 1e-6};
+  bond_delaunay(s, 2.5);
+  CHECK(s.bonds == std::vector<std::array<Index, 2>>{{0, 1}});
+  s.position.push_back(Vec3(0, 2e-6, 0));
+  s.radius.push_back(1e-6);
+  bond_delaunay(s, 2.5);
+  CHECK(s.bonds == std::vector<std::array<Index, 2>>{{0, 1}, {0, 2}, {1, 2}});
+  CHECK_THROWS_WITH(bond_delaunay(s, 0.0), Contains("sample.hull_edge_factor"));
+}
+
 TEST_CASE("contact bonding: touching pairs within 0.5 % of r, rattlers to their nearest",
           "[sample]") {
   // Radii 1, so r̄ = 1. A touching chain 0-1-2; 3 at a gap of 0.004 from 2 (in contact);
