@@ -635,6 +635,78 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   expect_user_error(
       edit("fabric.h5", [&](hid_t f) { put(f, "report/fabric", H5T_NATIVE_DOUBLE, fab.data()); }),
       "group 'report' gives fabric[0][0] 0");
+  // Each criterion is compared with its own formed value: these datasets have no overlaps,
+  // a largest radius of 0.29 mm and a least cardinal number of 1.
+  expect_user_error(set_attr("rmax.h5", "radius_max", 3e-4),
+                    "gives radius_max 0.0003, the datasets give 0.00029");
+  expect_user_error(set_attr("omax.h5", "max_overlap", 1e-6),
+                    "gives max_overlap 1e-06, the datasets give 0");
+  const auto set_int_attr = [&](const std::string& name, const char* attr, std::int64_t v) {
+    return edit(name, [&](hid_t f) {
+      H5 g{H5Gopen2(f, "report", H5P_DEFAULT), H5Gclose};
+      H5 a{H5Aopen(g.id, attr, H5P_DEFAULT), H5Aclose};
+      H5Awrite(a.id, H5T_NATIVE_INT64, &v);
+    });
+  };
+  expect_user_error(set_int_attr("cmin.h5", "cardinal_min", 0),
+                    "gives cardinal_min 0, the datasets give 1");
+  // "To round-off" is 1e-9 relative: 1.5e-9 off is refused, 0.5e-9 off is kept (the stored
+  // value, bit for bit). For the volume fraction (0.0068 here) that is far below an absolute
+  // 1e-9; for the cardinal number (1.6) far below 1e-3.
+  const double phi = s.report.volume_fraction, cmean = s.report.cardinal_mean;
+  REQUIRE(phi < 0.5);
+  expect_user_error(set_attr("phi15.h5", "volume_fraction", phi * (1.0 + 1.5e-9)),
+                    "group 'report' gives the volume fraction");
+  CHECK(load_sample(set_attr("phi05.h5", "volume_fraction", phi * (1.0 + 0.5e-9)))
+            .report.volume_fraction == phi * (1.0 + 0.5e-9));
+  expect_user_error(set_attr("cmean6.h5", "cardinal_mean", cmean * (1.0 + 1e-6)),
+                    "gives cardinal_mean 1.6, the datasets give 1.6");
+  CHECK(load_sample(set_attr("cmean05.h5", "cardinal_mean", cmean * (1.0 + 0.5e-9)))
+            .report.cardinal_mean == cmean * (1.0 + 0.5e-9));
+  // A quaternion of norm 1.0001 is not a rotation (it would scale every beam's frame).
+  std::vector<double> q(20, 0.0);
+  for (std::size_t i = 0; i < 5; ++i) q[4 * i] = 1.0;
+  q[8] = 1.0001;
+  expect_user_error(
+      edit("qnorm.h5", [&](hid_t f) { put(f, "orientation", H5T_NATIVE_DOUBLE, q.data()); }),
+      "dataset 'orientation' row 2: expected a unit quaternion, found one of norm 1.0001");
+  // Each end's saved chord and the two ends' perpendiculars must be those of the stress-free
+  // beam: the second end's chord reversed, or its perpendicular reversed, is refused.
+  const auto vecs = [&](const char* which) {
+    std::vector<double> v(12);
+    for (std::size_t k = 0; k < 4; ++k) {
+      const Vec3& u = which[0] == 'd' ? refs[k].dir2 : refs[k].perp2;
+      for (int c = 0; c < 3; ++c) v[3 * k + static_cast<std::size_t>(c)] = u[c];
+    }
+    for (int c = 0; c < 3; ++c) v[3 + static_cast<std::size_t>(c)] *= -1.0;  // row 1
+    return v;
+  };
+  const std::vector<double> dir2 = vecs("dir2"), perp2 = vecs("perp2");
+  expect_user_error(
+      edit("dir2.h5", [&](hid_t f) { put(f, "beam_ref/dir2", H5T_NATIVE_DOUBLE, dir2.data()); }),
+      "group 'beam_ref' row 1: expected the reference of a stress-free beam");
+  expect_user_error(
+      edit("perp2.h5", [&](hid_t f) { put(f, "beam_ref/perp2", H5T_NATIVE_DOUBLE, perp2.data()); }),
+      "group 'beam_ref' row 1: expected the reference of a stress-free beam");
+  // The shape is checked before the report: a cylinder of radius 0 is named as such (not as
+  // the infinite volume fraction it would give).
+  expect_user_error(edit("shape0.h5",
+                         [](hid_t f) {
+                           H5 g{H5Gopen2(f, "shape", H5P_DEFAULT), H5Gclose};
+                           H5 a{H5Aopen(g.id, "radius", H5P_DEFAULT), H5Aclose};
+                           const double zero = 0.0;
+                           H5Awrite(a.id, H5T_NATIVE_DOUBLE, &zero);
+                         }),
+                    "attributes 'shape/radius' and 'shape/length': expected lengths > 0, found 0 "
+                    "and 0.0041");
+  // A negative bond index (a damaged file) is out of range too.
+  expect_user_error(edit("bondneg.h5",
+                         [](hid_t f) {
+                           H5 ds{H5Dopen2(f, "bonds", H5P_DEFAULT), H5Dclose};
+                           const std::int32_t b[8] = {0, 1, 0, 2, -1, 3, 3, 4};
+                           H5Dwrite(ds.id, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, b);
+                         }),
+                    "bond 2 refers to element -1, the sample has 5");
   // A declared size no sample can have (a damaged header): refused before any allocation.
   expect_user_error(edit("huge.h5",
                          [](hid_t f) {

@@ -1,6 +1,7 @@
 // Sample builders (DESIGN.md 3.1): lattices, lists, random close packing, bonding methods
 // and the geometric criteria of the report.
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -12,9 +13,11 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "core/integrate/simulation.hpp"
+#include "core/sample/cell_grid.hpp"
 #include "core/sample/sample.hpp"
 #include "core/scene/assemble.hpp"
 #include "core/state/error.hpp"
@@ -294,15 +297,30 @@ TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {
 }
 
 TEST_CASE("bad lattice and shape parameters are user errors naming the key", "[sample]") {
-  SampleSpec spec = box_spec(-1e-5, 2e-5, 2e-5);
+  SampleSpec spec = box_spec(-1e-5, 2e-5, 3e-5);
   spec.spacing = kSpacing;
-  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.size") && Contains("positive"));
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.size") && Contains("positive") &&
+                                            Contains("found [-1e-05, 2e-05, 3e-05]"));
   spec = cylinder_spec(0.0, 1e-5);
   spec.spacing = kSpacing;
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.radius"));
-  spec = cylinder_spec(1e-5, -1.0);
-  spec.spacing = kSpacing;
-  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.length"));
+  for (const double length : {-1.0, 0.0}) {
+    spec = cylinder_spec(1e-5, length);
+    spec.spacing = kSpacing;
+    CHECK_THROWS_WITH(build_sample(spec), Contains("sample.length") && Contains("positive"));
+  }
+  // The message gives the shape's smallest extent: the box's least edge, the cylinder's
+  // diameter or length, whichever is smaller.
+  spec = box_spec(3e-5, 1e-5, 2e-5);
+  spec.spacing = 4e-5;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("sample.spacing") && Contains("no element") &&
+                                            Contains("(smallest extent 1e-05 m)"));
+  spec = cylinder_spec(0.4e-5, 3e-5);
+  spec.spacing = 4e-5;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("(smallest extent 8e-06 m)"));
+  spec = cylinder_spec(2e-5, 1.5e-5);
+  spec.spacing = 5e-5;
+  CHECK_THROWS_WITH(build_sample(spec), Contains("(smallest extent 1.5e-05 m)"));
   spec = box_spec(1e-5, 1e-5, 1e-5);
   spec.spacing = 2e-5;
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.spacing") && Contains("no element"));
@@ -449,6 +467,49 @@ TEST_CASE("random packing of 10 000 elements: radius and direction histograms", 
                     [](std::int64_t k) { return k > 0; });
   CHECK(filled == 3);  // the sc lattice's x, y and z beams
   CHECK(lat.report.direction_density_min == 0.0);
+  // 6 x 6 x 6 elements: 180 beams along each axis, 540 in 72 bins (7.5 a bin isotropic).
+  CHECK(lat.report.direction_density_max == 24.0);
+}
+
+TEST_CASE("sample report: direction bins of hand-placed beams, folded and undirected", "[sample]") {
+  // Bin = band x 12 + sector: band = floor(6 n_y) (n_y = 1 in band 5), sector =
+  // floor(12 (atan2(n_z, n_x) + pi) / 2 pi). A beam and its reverse share a bin: the fold
+  // to n_y >= 0 keeps n_z > 0 on the equator and n_x > 0 on the x axis.
+  Sample s;
+  const double h = std::sqrt(0.75);
+  s.position = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(0, 0.5, -h)};
+  s.radius.assign(5, 0.1);
+  s.bonds = {{1, 0}, {0, 1}, {3, 0}, {2, 0}, {0, 2}, {4, 0}};
+  compute_histograms(s);
+  std::vector<std::int64_t> expected(static_cast<std::size_t>(kPolarBins * kAzimuthBins), 0);
+  expected[6] = 2;   // -x and +x: n = +x, atan2(0, 1) = 0, sector 6
+  expected[9] = 1;   // -z: n = +z, atan2(1, 0) = 90 deg, sector 9
+  expected[66] = 2;  // -y and +y: n = +y, band 5, atan2(0, 0) = 0, sector 6 (both)
+  expected[39] = 1;  // (0, -0.5, 0.866): n = (0, 0.5, -0.866), band 3, atan2 -90 deg, sector 3
+  CHECK(s.report.direction_histogram == expected);
+  // 6 beams over 72 bins: 1/12 a bin isotropic; the fullest bins hold 2.
+  CHECK(s.report.direction_density_max == 24.0);
+  CHECK(s.report.direction_density_min == 0.0);
+}
+
+TEST_CASE("sample report: surface elements are those within one mean diameter of the boundary",
+          "[sample]") {
+  // A 10 x 10 x 10 box, radii 1: the margin is 2. A centre at 2 or 8 from a face is inside
+  // (the boundary counts as inside); at 1.5 or 9 it is a surface element.
+  Sample s;
+  s.shape.kind = ShapeKind::box;
+  s.shape.size = Vec3(10, 10, 10);
+  s.position = {Vec3(5, 5, 5), Vec3(2, 5, 5), Vec3(1.5, 5, 5), Vec3(5, 5, 9), Vec3(5, 8, 5)};
+  s.radius.assign(5, 1.0);
+  compute_report(s);
+  CHECK(s.report.surface_fraction == 0.4);
+  // A cylinder of radius 6 (axis x, length 10): inside within 4 of the axis.
+  s.shape.kind = ShapeKind::cylinder;
+  s.shape.radius = 6.0;
+  s.shape.length = 10.0;
+  s.position = {Vec3(5, 0, 0), Vec3(5, 4, 0), Vec3(5, 3, 3), Vec3(5, 0, -4.5), Vec3(1, 0, 0)};
+  compute_report(s);
+  CHECK(s.report.surface_fraction == 0.6);  // (5, 3, 3) is 4.24 off the axis; x = 1 < 2
 }
 
 TEST_CASE("random packing of 10 000 elements: spatial order of the elements", "[sample]") {
@@ -727,5 +788,27 @@ TEST_CASE("sample: the geometric criteria name what a packing misses", "[sample]
   r.volume_fraction = 0.615;  // 0.015 below the target
   m = criteria_misses(r, 0.63);
   REQUIRE(m.size() == 2);
-  CHECK(m[0].find("volume fraction 0.6150") != std::string::npos);
+  CHECK(m[0] == "volume fraction 0.6150 is not within 0.01 of the target 0.6300");
+  CHECK(m[1].find("mean overlap 1.30 % of the mean radius is above 0.5 %") == 0);
+  // "Within" includes the tolerance itself (a difference of exactly 0.01: target 0, 0.01).
+  r.mean_overlap = 0.0;
+  r.volume_fraction = kFractionTolerance;
+  CHECK(criteria_misses(r, 0.0).empty());
+  r.volume_fraction = std::nextafter(kFractionTolerance, 1.0);
+  CHECK(criteria_misses(r, 0.0).size() == 1);
+}
+
+TEST_CASE("sample: a sample beyond this machine's memory is refused with the sizes in GB",
+          "[sample]") {
+  const double have =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  REQUIRE(have > 0.0);
+  // 1 kB (1024 B) an element at the least: 1e15 elements need 1.024e18 B = 1.02e9 GB.
+  std::ostringstream expected;
+  expected.precision(3);
+  expected << "sample.elements: 1e+15 elements need at least 1.02e+09 GB of memory (1 kB each at "
+              "the least), this machine has "
+           << have / 1e9 << " GB";
+  CHECK_THROWS_WITH(detail::check_memory_for(1e15, "sample.elements"), expected.str());
+  CHECK_NOTHROW(detail::check_memory_for(1000.0, "sample.elements"));
 }

@@ -133,7 +133,9 @@ void compute_histograms(Sample& s) {
     // half with n_z > 0 (or n_x > 0 on the x axis), so that a lattice's ±x beams share a bin.
     const bool flip =
         d.y() < 0.0 || (d.y() == 0.0 && (d.z() < 0.0 || (d.z() == 0.0 && d.x() < 0.0)));
-    const Vec3 n = flip ? Vec3(-d) : d;
+    // + 0: a flipped zero component is −0, and atan2(−0, −0) = −180°: a −y beam would land
+    // in another sector than a +y beam (on the pole the azimuth is taken as atan2(0, 0) = 0).
+    const Vec3 n = (flip ? Vec3(-d) : d) + Vec3::Zero();
     const int band = std::min(static_cast<int>(n.y() * kPolarBins), kPolarBins - 1);
     const double az = (std::atan2(n.z(), n.x()) + std::numbers::pi) / (2.0 * std::numbers::pi);
     const int sector = std::min(static_cast<int>(az * kAzimuthBins), kAzimuthBins - 1);
