@@ -651,7 +651,7 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
   expect_user_error(set_int_attr("cmin.h5", "cardinal_min", 0),
                     "gives cardinal_min 0, the datasets give 1");
   // "To round-off" is 1e-9 relative: 1.5e-9 off is refused, 0.5e-9 off is kept (the stored
-  // value, bit for bit). For the volume fraction (0.0068 here) that is far below an absolute
+  // value, bit for bit). For the volume fraction (0.066 here) that is far below an absolute
   // 1e-9; for the cardinal number (1.6) far below 1e-3.
   const double phi = s.report.volume_fraction, cmean = s.report.cardinal_mean;
   REQUIRE(phi < 0.5);
