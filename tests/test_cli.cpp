@@ -821,8 +821,11 @@ TEST_CASE("cli: a sample larger than this machine's memory is refused before it 
   };
   for (const auto& c : cases) {
     const std::string out = scratch("too_big");
-    const auto r = run_cli("run " + kSource + "/decks/" + c.deck + " --quiet --set \"" + c.set +
-                           "\" --out " + out);
+    // Under a time limit: were the refusal to break, the build would start (and exhaust the
+    // memory); the limit ends it as a failure (exit 124) instead.
+    const auto r = granosim::test::run_shell("timeout 120 " + std::string(GRANOSIM_BINARY) +
+                                             " run " + kSource + "/decks/" + c.deck +
+                                             " --quiet --set \"" + c.set + "\" --out " + out);
     INFO(r.output);
     CHECK(r.code == 2);
     CHECK_THAT(r.output, Catch::Contains(c.key));
