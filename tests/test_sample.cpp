@@ -294,6 +294,34 @@ TEST_CASE("spatial sort remaps bonds and is deterministic", "[sample]") {
                   r.perp1 == r.perp2 && std::abs(r.perp1.dot(n)) < 1e-12;
   }
   CHECK(stress_free);
+
+  // Per-end data go with their end: an orientation and a perpendicular that are functions of
+  // the element's position (all positions differ) are found at the new index of that element.
+  const auto tag = [](const Vec3& p) { return Vec3(p + Vec3(1e-6, 2e-6, 3e-6)).normalized(); };
+  Sample ends = build_lattice(spec);
+  bond_cutoff(ends, 1.05);
+  std::reverse(ends.position.begin(), ends.position.end());
+  for (const Vec3& p : ends.position)
+    ends.orientation.push_back(Quat(Eigen::AngleAxisd(1e5 * p.norm(), tag(p))));
+  for (const auto& b : ends.bonds) {
+    const Vec3 p1 = ends.position[static_cast<std::size_t>(b[0])];
+    const Vec3 p2 = ends.position[static_cast<std::size_t>(b[1])];
+    ends.beam_refs.push_back(BeamRef{1e-6, 1e-7, tag(p1), tag(p2), tag(p1), tag(p2)});
+  }
+  sort_spatially(ends);
+  bool follow = true;
+  for (std::size_t i = 0; i < ends.size(); ++i) {
+    const Vec3& p = ends.position[i];
+    follow = follow &&
+             ends.orientation[i].isApprox(Quat(Eigen::AngleAxisd(1e5 * p.norm(), tag(p))), 1e-15);
+  }
+  for (std::size_t k = 0; k < ends.bonds.size(); ++k) {
+    const Vec3 p1 = ends.position[static_cast<std::size_t>(ends.bonds[k][0])];
+    const Vec3 p2 = ends.position[static_cast<std::size_t>(ends.bonds[k][1])];
+    const BeamRef& r = ends.beam_refs[k];
+    follow = follow && r.perp1 == tag(p1) && r.perp2 == tag(p2);
+  }
+  CHECK(follow);
 }
 
 TEST_CASE("bad lattice and shape parameters are user errors naming the key", "[sample]") {
