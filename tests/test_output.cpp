@@ -613,12 +613,16 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                          }),
                     "group 'report' describes 6 elements and 4 beams, the datasets hold 5 and 4");
   // Criteria that are not the datasets' (they would be printed and written as the sample's).
-  const auto set_attr = [&](const std::string& name, const char* attr, double v) {
+  const auto set_report_attr = [&](const std::string& name, const char* attr, hid_t type,
+                                   const void* v) {
     return edit(name, [&](hid_t f) {
       H5 g{H5Gopen2(f, "report", H5P_DEFAULT), H5Gclose};
       H5 a{H5Aopen(g.id, attr, H5P_DEFAULT), H5Aclose};
-      H5Awrite(a.id, H5T_NATIVE_DOUBLE, &v);
+      H5Awrite(a.id, type, v);
     });
+  };
+  const auto set_attr = [&](const std::string& name, const char* attr, double v) {
+    return set_report_attr(name, attr, H5T_NATIVE_DOUBLE, &v);
   };
   expect_user_error(set_attr("cmean.h5", "cardinal_mean", 6.0),
                     "group 'report' gives cardinal_mean 6, the datasets give 1.6");
@@ -641,14 +645,8 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
                     "gives radius_max 0.0003, the datasets give 0.00029");
   expect_user_error(set_attr("omax.h5", "max_overlap", 1e-6),
                     "gives max_overlap 1e-06, the datasets give 0");
-  const auto set_int_attr = [&](const std::string& name, const char* attr, std::int64_t v) {
-    return edit(name, [&](hid_t f) {
-      H5 g{H5Gopen2(f, "report", H5P_DEFAULT), H5Gclose};
-      H5 a{H5Aopen(g.id, attr, H5P_DEFAULT), H5Aclose};
-      H5Awrite(a.id, H5T_NATIVE_INT64, &v);
-    });
-  };
-  expect_user_error(set_int_attr("cmin.h5", "cardinal_min", 0),
+  const std::int64_t no_beam = 0;
+  expect_user_error(set_report_attr("cmin.h5", "cardinal_min", H5T_NATIVE_INT64, &no_beam),
                     "gives cardinal_min 0, the datasets give 1");
   // "To round-off" is 1e-9 relative: 1.5e-9 off is refused, 0.5e-9 off is kept (the stored
   // value, bit for bit). For the volume fraction (0.066 here) that is far below an absolute
