@@ -201,7 +201,8 @@ TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "
     for (auto& p : el.position) p += Vec3(1e-6, 0, 0);
     beams.intact[1] = 0;
     std::vector<double> ms = {1e6, -2e6, 3.5e6, 0.0};
-    std::vector<std::int64_t> cs = {-1, 120, -1, -1};
+    // Element 3 critical from step 0 (a step of 0 is a step: critical).
+    std::vector<std::int64_t> cs = {-1, 120, -1, 0};
     std::vector<std::int64_t> bs = {-1, 123, -1};
     w.write(123, 1.23e-6, el, beams, ms, cs, bs);
     w.write(123, 1.23e-6, el, beams, ms, cs, bs);  // same step again: ignored
@@ -215,6 +216,12 @@ TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "
     // Beam connectivity must not change.
     Beams other = beams;
     std::swap(other.first[0], other.second[0]);
+    CHECK_THROWS_AS(w.write(200, 2e-6, el, other, ms, cs, bs), InternalError);
+    other = beams;
+    other.first[0] = 2;  // a first end alone, and a second end alone
+    CHECK_THROWS_AS(w.write(200, 2e-6, el, other, ms, cs, bs), InternalError);
+    other = beams;
+    other.second[2] = 0;
     CHECK_THROWS_AS(w.write(200, 2e-6, el, other, ms, cs, bs), InternalError);
     // The failure events, with criterion and mode codes that differ (rankine 2, torsion 3).
     FailureLog log;
@@ -230,6 +237,8 @@ TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "
   CHECK(read_attr_string(f.id, "/meta", "deck") == deck);
   CHECK(read_attr_string(f.id, "/meta", "version") == GRANOSIM_VERSION);
   CHECK(read_attr<std::uint64_t>(f.id, "/meta", "seed", H5T_NATIVE_UINT64) == 42);
+  CHECK(read_attr_string(f.id, "/meta", "format") == "granosim-fields");
+  CHECK(read_attr<std::int64_t>(f.id, "/meta", "format_version", H5T_NATIVE_INT64) == 1);
 
   CHECK(read_attr<std::int64_t>(f.id, "/snapshots/000000", "step", H5T_NATIVE_INT64) == 0);
   CHECK(read_attr<std::int64_t>(f.id, "/snapshots/000123", "step", H5T_NATIVE_INT64) == 123);
@@ -265,9 +274,9 @@ TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "
   CHECK(read_all<double>(f.id, "/snapshots/000000/mean_stress", H5T_NATIVE_DOUBLE) ==
         std::vector<double>(4, 0.0));
   CHECK(read_all<std::uint8_t>(f.id, s + "critical", H5T_NATIVE_UINT8) ==
-        std::vector<std::uint8_t>{0, 1, 0, 0});
+        std::vector<std::uint8_t>{0, 1, 0, 1});
   CHECK(read_all<std::int64_t>(f.id, s + "critical_step", H5T_NATIVE_INT64) ==
-        std::vector<std::int64_t>{-1, 120, -1, -1});
+        std::vector<std::int64_t>{-1, 120, -1, 0});
   CHECK(read_all<std::int64_t>(f.id, "/snapshots/000000/critical_step", H5T_NATIVE_INT64) ==
         std::vector<std::int64_t>(4, -1));
   CHECK(read_all<std::int32_t>(f.id, s + "beams", H5T_NATIVE_INT32) ==
