@@ -4,6 +4,7 @@
 // bonded block indented through the whole time loop (P ∝ δ^{3/2}).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -75,6 +76,18 @@ TEST_CASE("hertz: force law and effective constants match eq. 5-7", "[indenter]"
   CHECK(P == Approx(4.0 / 3.0 * e_star * std::sqrt(Ri) * std::pow(delta, 1.5)));
   CHECK(hertz_contact_radius(P, Ri, e_star) == Approx(std::sqrt(Ri * delta)).epsilon(1e-12));
   CHECK(hertz_contact_radius(0.0, Ri, e_star) == 0.0);
+  // No load, no approach: zero (not the cube root of a negative load, nor NaN).
+  CHECK(hertz_contact_radius(-1e-3, Ri, e_star) == 0.0);
+  CHECK(hertz_load(e_star, Ri, -1e-9) == 0.0);
+  // Coinciding centres (a blow-up's degenerate overlap): a finite push along -y, the
+  // indenting direction, of the law's magnitude at h = R_i + r_j.
+  const HertzContact same = hertz_contact(ci, Ri, ci, rj, e_star, r_star);
+  const double h = Ri + rj;
+  CHECK(same.overlap == h);
+  CHECK(same.force_on_element.x() == 0.0);
+  CHECK(same.force_on_element.z() == 0.0);
+  CHECK(same.force_on_element.y() ==
+        Approx(-4.0 / 3.0 * e_star * std::sqrt(r_star * h * h * h)).epsilon(1e-14));
 }
 
 TEST_CASE("indenter: contact on a symmetric lattice face is central and matches Hertz",
@@ -220,6 +233,153 @@ TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter
   CHECK(fig("cone_at_end.critical_elements") == 2);
   CHECK(fig("cone_at_end.upper_half") == 1);
   CHECK(std::isnan(fig("cone_at_end.angle_deg")));
+}
+
+TEST_CASE("indenter: start above the bounding box centre with its gap, the per-step limit",
+          "[indenter]") {
+  // 5 x 3 x 2 elements of radius a/2 (one of a/4, inside): spheres' box [-a/2, 4.5a] x
+  // [-a/2, 2.5a] x [-a/2, 1.5a], so the start is (2a, 2.5a + R + gap, 0.5a).
+  const double a = 1e-6;
+  std::vector<Vec3> pos;
+  std::vector<double> radius;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 2; ++k) {
+        pos.emplace_back(a * i, a * j, a * k);
+        radius.push_back(i == 2 && j == 1 && k == 0 ? 0.25 * a : 0.5 * a);
+      }
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.gap = 0.2e-6;
+  c.indenter.velocity = 1.0;
+  c.stop.max_travel = 0.4 * a;
+  c.integrator.auto_time_step = false;  // no beams to estimate it from
+  c.integrator.time_step = 1e-11;
+  Simulation sim = test::make_sim(test::list_sample(pos, radius, {}), c);
+  IndenterStage& ind = add_indenter(sim);
+  CHECK(ind.start().x() == Approx(2.0 * a).epsilon(1e-15));
+  CHECK(ind.start().y() == Approx(2.5 * a + 5e-6 + 0.2e-6).epsilon(1e-15));
+  CHECK(ind.start().z() == Approx(0.5 * a).epsilon(1e-15));
+  CHECK(ind.top_y() == Approx(2.5 * a).epsilon(1e-15));
+  // In the gap: no contact, and the load is +0 (no "-0" in a curve row).
+  indent_to(sim, 0.1e-6);
+  CHECK(ind.measures().contacts == 0);
+  CHECK(ind.measures().force == 0.0);
+  CHECK_FALSE(std::signbit(ind.measures().force));
+  // Progress is travel over the travel limit; without a limit it is unknown (-1).
+  CHECK(ind.progress(sim) == Approx(0.25).epsilon(1e-12));
+  std::string reason;
+  indent_to(sim, 0.995 * 0.4 * a);
+  CHECK_FALSE(ind.wants_stop(sim, reason));
+  indent_to(sim, 1.005 * 0.4 * a);
+  CHECK(ind.wants_stop(sim, reason));
+  CHECK(reason == "max_travel");
+  sim.config.stop.max_travel = std::numeric_limits<double>::infinity();
+  CHECK(ind.progress(sim) == -1.0);
+
+  // The indenter may move at most 1 % of the smallest element radius (a/4) per step.
+  const double limit = 0.01 * 0.25 * a / sim.dt;
+  IndenterSpec spec = c.indenter;
+  spec.velocity = 0.99 * limit;
+  CHECK_NOTHROW(IndenterStage(sim, spec));
+  spec.velocity = -0.99 * limit;
+  CHECK_NOTHROW(IndenterStage(sim, spec));
+  spec.velocity = 1.1 * limit;
+  CHECK_THROWS_WITH(
+      IndenterStage(sim, spec),
+      Catch::Contains("indenter.velocity") &&
+          Catch::Contains("more than 1 % of the smallest element radius (2.5e-07 m)"));
+}
+
+TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]") {
+  const double a = 1e-6;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 1.0;
+  c.stop.max_travel = a;
+  c.stop.ruin_fraction = 0.5;
+  // 5 x 5 x 5, cone region y >= 2a (index (i * 5 + j) * 5 + k, y = j a).
+  const auto at = [](int i, int j, int k) { return static_cast<std::size_t>((i * 5 + j) * 5 + k); };
+  const auto beam = [&](const Simulation& sim, std::size_t p, std::size_t q) {
+    for (std::size_t b = 0; b < sim.beams.size(); ++b)
+      if (static_cast<std::size_t>(sim.beams.first[b]) == p &&
+          static_cast<std::size_t>(sim.beams.second[b]) == q)
+        return b;
+    FAIL("no beam " << p << " - " << q);
+    return std::size_t{0};
+  };
+  std::string reason;
+  SECTION("a critical element of step 0 in the cone starts it") {
+    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+    IndenterStage& ind = add_indenter(sim);
+    indent_to(sim, 0.1 * a);
+    sim.critical_step[at(2, 4, 2)] = 0;
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    CHECK(ind.cracked());
+    CHECK(ind.crack_start().step == 0);
+  }
+  SECTION("with critical elements (hydrostatic), broken beams do not start the cone") {
+    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+    IndenterStage& ind = add_indenter(sim);
+    indent_to(sim, 0.1 * a);
+    sim.critical_step[at(2, 0, 2)] = 0;                         // below the cone region
+    sim.beams.intact[beam(sim, at(2, 3, 2), at(2, 4, 2))] = 0;  // both ends in it
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    CHECK_FALSE(ind.cracked());
+  }
+  SECTION("without critical elements (rankine), a broken beam with both ends in the cone") {
+    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+    IndenterStage& ind = add_indenter(sim);
+    sim.step = 1;
+    indent_to(sim, 0.1 * a);
+    sim.beams.intact[beam(sim, at(2, 1, 2), at(2, 2, 2))] = 0;  // one end below y = 2a
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    CHECK_FALSE(ind.cracked());
+    sim.step = 2;
+    indent_to(sim, 0.1 * a);
+    sim.beams.intact[beam(sim, at(2, 2, 2), at(2, 3, 2))] = 0;
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    CHECK(ind.cracked());
+    CHECK(ind.crack_start().step == 2);
+  }
+  SECTION("the peak is the first step of the largest load; no ruin without a crack") {
+    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+    IndenterStage& ind = add_indenter(sim);
+    sim.step = 1;
+    indent_to(sim, 0.3 * a);
+    const double p03 = ind.measures().force;
+    sim.step = 2;
+    indent_to(sim, 0.3 * a);  // the same load again
+    CHECK(ind.peak().step == 1);
+    // Unloaded far below half the peak without a crack: an uncracked block that unloads is
+    // not ruined.
+    sim.step = 3;
+    indent_to(sim, 0.02 * a);
+    CHECK(ind.measures().force < 0.1 * p03);
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+  }
+  SECTION("ruin: below the fraction of the peak load, not of the load at the crack") {
+    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+    IndenterStage& ind = add_indenter(sim);
+    sim.step = 1;
+    indent_to(sim, 0.1 * a);
+    const double p01 = ind.measures().force;
+    sim.critical_step[at(2, 4, 2)] = 1;
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    REQUIRE(ind.cracked());
+    sim.step = 2;
+    indent_to(sim, 0.3 * a);
+    const double p03 = ind.measures().force;
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    sim.step = 3;
+    indent_to(sim, 0.2 * a);
+    const double p02 = ind.measures().force;
+    INFO("P(0.1a) " << p01 << " N, P(0.2a) " << p02 << " N, P(0.3a) " << p03 << " N");
+    REQUIRE(p02 > 0.5 * p01);
+    REQUIRE(p02 < 0.5 * p03);
+    CHECK(ind.wants_stop(sim, reason));
+    CHECK(reason == "ruin");
+  }
 }
 
 TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
