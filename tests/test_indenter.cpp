@@ -382,6 +382,78 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
   }
 }
 
+TEST_CASE("indentation figures: travels, zone end and the cone's points from the run",
+          "[indenter]") {
+  const double a = 1e-6;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 1.0;
+  c.stop.max_travel = a;
+  Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+  IndenterStage& ind = add_indenter(sim);
+  const auto at = [](int i, int j, int k) { return static_cast<std::size_t>((i * 5 + j) * 5 + k); };
+  IndentationLog log;
+  const auto step_to = [&](std::int64_t step, double travel) {
+    sim.step = step;
+    indent_to(sim, travel);
+    log.record(sim);
+  };
+  const auto figures = [&] {
+    const auto figs = indentation_figures(sim, log);
+    return [figs](const std::string& k) {
+      for (const auto& f : figs)
+        if (f.key == k) return f.value;
+      FAIL("no figure " << k);
+      return 0.0;
+    };
+  };
+  step_to(1, 0.1 * a);
+  step_to(2, 0.2 * a);
+  // The cone starts on step 2 at the axis element of the top face; a second top-face element
+  // at rho = 2a turns critical on step 3 and one at rho = 2.83a (y = 3a) on step 4.
+  sim.critical_step[at(2, 4, 2)] = 2;
+  const double contact_start = ind.measures().contact_radius_over;
+  step_to(3, 0.5 * a);  // the peak: P_f^max
+  sim.critical_step[at(4, 4, 2)] = 3;
+  const double p05 = ind.measures().force, contact_end = ind.measures().contact_radius_over;
+  step_to(4, 0.49 * a);
+  sim.critical_step[at(0, 3, 0)] = 4;
+  REQUIRE(ind.measures().force > 0.9 * p05);
+  // Contact radius (over-estimate) at the crack's start 1.91a, at P_f^max 2.74a: the element
+  // at rho = 2a lies in the contact zone of P_f^max, the one at 2.83a outside.
+  REQUIRE(contact_start < 2.0 * a);
+  REQUIRE(contact_end > 2.0 * a);
+  REQUIRE(contact_end < 2.8 * a);
+  {
+    const auto fig = figures();
+    CHECK(fig("critical_load_start_travel_m") == Approx(0.2 * a).epsilon(1e-9));
+    CHECK(fig("critical_load_end_travel_m") == Approx(0.5 * a).epsilon(1e-9));
+    CHECK(fig("critical_load_end_step") == 3);
+    CHECK(fig("critical_load_end_contact_radius_m") == contact_end);
+    CHECK(fig("peak_travel_m") == Approx(0.5 * a).epsilon(1e-9));
+    CHECK(fig("final_travel_m") == Approx(0.49 * a).epsilon(1e-9));
+    // Rows before P_f^max had smaller loads: only later ones (or the final state) end the zone.
+    CHECK(fig("cone_zone_ended") == 0.0);
+    // At P_f^max: the two elements critical by step 3; at the end: all three, of which
+    // only the one outside the contact zone of P_f^max is a fitted point.
+    CHECK(fig("cone_at_critical_load_end.critical_elements") == 2);
+    CHECK(fig("cone_at_end.critical_elements") == 3);
+    CHECK(fig("cone_at_end.upper_half") == 3);
+    CHECK(fig("cone_at_end.points_used") == 1);
+  }
+  // The final state 82 % of P_f^max: the zone has ended (below 90 %).
+  step_to(5, 0.46 * a);
+  const double ratio = ind.measures().force / p05;
+  INFO("P / P_f^max = " << ratio);
+  REQUIRE(ratio > 0.8);
+  REQUIRE(ratio < 0.9);
+  CHECK(figures()("cone_zone_ended") == 1.0);
+  // The cone region is that of the initial positions: an element moved below the half
+  // height still counts in the upper half.
+  sim.el.position[at(2, 4, 2)].y() = 0.5 * a;
+  CHECK(figures()("cone_at_end.upper_half") == 3);
+}
+
 TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
   RunConfig c = test::basic_config();
   Simulation sim = test::make_sim(test::cubic_sample(3, 1e-6), c);
@@ -402,16 +474,16 @@ TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
 }
 
 TEST_CASE("indentation: contact-radius band share and critical loads on curves", "[indenter]") {
-  // Rows: no contact, 3 inside the band, 1 outside, then cracking (ignored).
-  const std::vector<double> contacts{0, 1, 3, 7, 7, 9, 9};
-  const std::vector<double> under{0, 0.1, 0.2, 0.5, 0.6, 0.7, 0.1};
-  const std::vector<double> over{0, 0.5, 0.6, 0.9, 0.7, 1.1, 0.2};
-  const std::vector<double> hertz{0, 0.3, 0.4, 0.6, 0.8, 0.9, 0.9};
-  const std::vector<double> critical{0, 0, 0, 0, 0, 2, 5};
+  // Rows: no contact, 3 inside the band, 1 above it, 1 below it, then cracking (ignored).
+  const std::vector<double> contacts{0, 1, 3, 7, 7, 8, 9, 9};
+  const std::vector<double> under{0, 0.1, 0.2, 0.5, 0.6, 0.7, 0.7, 0.1};
+  const std::vector<double> over{0, 0.5, 0.6, 0.9, 0.7, 1.0, 1.1, 0.2};
+  const std::vector<double> hertz{0, 0.3, 0.4, 0.6, 0.8, 0.65, 0.9, 0.9};
+  const std::vector<double> critical{0, 0, 0, 0, 0, 0, 2, 5};
   const ContactRadiusAgreement a = contact_radius_agreement(contacts, under, over, hertz, critical);
-  CHECK(a.rows == 4);
+  CHECK(a.rows == 5);
   CHECK(a.inside == 3);
-  CHECK(a.share == Approx(0.75));
+  CHECK(a.share == Approx(0.6));
 
   // Fig. 15 shape: loading, cone (slow growth, load rising), ruin (fast growth, load falling).
   std::vector<double> step, force, crit;
@@ -445,6 +517,13 @@ TEST_CASE("indentation: contact-radius band share and critical loads on curves",
   const CriticalLoads open = critical_loads(s2, f2, c2);
   CHECK_FALSE(open.ended);
   CHECK(open.max_row >= 57);
+  // P_f^max is the largest load at or after the first critical row (a larger load before
+  // it does not count); the zone has ended once a later row is below 90 % of it.
+  const CriticalLoads later = critical_loads({0, 1, 2, 3}, {0.5, 0.1, 0.2, 0.185}, {0, 1, 2, 3});
+  CHECK(later.max_step == 2);
+  CHECK(later.max_force == 0.2);
+  CHECK_FALSE(later.ended);
+  CHECK(critical_loads({0, 1, 2, 3}, {0.5, 0.1, 0.2, 0.17}, {0, 1, 2, 3}).ended);
   // Never cracked.
   const CriticalLoads none = critical_loads({0, 1}, {0.1, 0.2}, {0, 0});
   CHECK_FALSE(none.cracked);
@@ -590,6 +669,108 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
     CHECK(g.length == Approx(l).epsilon(1e-9));
     CHECK(g.surface_diameter == Approx(d).epsilon(0.02));
     CHECK(g.angle_spread_deg > 1.0);  // the crossed sectors still show in the spread
+  }
+  SECTION("one sector: spreads of one value are 0") {
+    const auto pts = cone_points(axis, top, 30.0, d, l, 0.0, 0.0, 1, 1);
+    const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 1);
+    CHECK(g.sectors_used == 1);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+    CHECK(g.angle_spread_deg == 0.0);
+    CHECK(g.length_spread == 0.0);
+    CHECK(g.surface_diameter_spread == 0.0);
+  }
+  SECTION("points at azimuth 180 deg belong to the last sector") {
+    // dz = 0 and dx < 0: atan2 gives +pi exactly, the upper end of the last sector.
+    std::vector<Vec3> pts;
+    const double ang = 30.0 * kPi / 180.0;
+    for (int i = 0; i < 40; ++i) {
+      const double s = l * i / 39.0;
+      pts.emplace_back(axis.x() - (0.5 * d + s * std::cos(ang)), top - s * std::sin(ang), axis.z());
+    }
+    const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
+    CHECK(g.points_used == 40);
+    CHECK(g.sectors_used == 1);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+  }
+  // Hand-made (rho, depth) sets in the plane of azimuth 0 (one sector of 1) or in the planes
+  // of azimuths -90 and +90 deg (sectors 0 and 1 of 2).
+  const auto plane = [&](double rho, double depth, double phi) {
+    return Vec3(axis.x() + rho * std::cos(phi), top - depth, axis.z() + rho * std::sin(phi));
+  };
+  const double ang = 30.0 * kPi / 180.0;
+  SECTION("inliers: within 3 robust standard deviations (1.4826 x median |residual|)") {
+    // 20 pairs at +-e about a 30 deg line (median |residual| e, limit 4.45 e), a pair at
+    // +-4 e (kept) and a pair at +-5 e (rejected). The pairs leave the fitted line exact.
+    const double e = 0.01e-6;
+    std::vector<Vec3> pts;
+    const auto on_line = [&](double rho) { return 1e-6 + (rho - 3e-6) * std::tan(ang); };
+    for (int i = 0; i < 20; ++i) {
+      const double rho = 3e-6 + 0.2e-6 * i;
+      for (const double sgn : {1.0, -1.0}) {
+        const double off = (i == 10 ? 4.0 : i == 12 ? 5.0 : 1.0) * e;
+        pts.push_back(plane(rho, on_line(rho) + sgn * off, 0.0));
+      }
+    }
+    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 1);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+    CHECK(g.inliers == 38);
+  }
+  SECTION("the crack runs on over gaps of up to four element diameters") {
+    // Flank points every 0.2 um along a 30 deg flank from the surface, with a gap of 3.5
+    // element diameters (1.75 um) between s = 3 um and s = 4.75 um, up to s = 8 um.
+    std::vector<Vec3> pts;
+    for (double s = 0.0; s <= 8.0001e-6; s += 0.2e-6) {
+      if (s > 3.0001e-6 && s < 4.7499e-6) continue;
+      pts.push_back(plane(0.5 * d + s * std::cos(ang), s * std::sin(ang), 0.0));
+    }
+    pts.push_back(plane(0.5 * d + 4.75e-6 * std::cos(ang), 4.75e-6 * std::sin(ang), 0.0));
+    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 1);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+    CHECK(g.length == Approx(8e-6).epsilon(1e-6));
+  }
+  // Surface points (depth 0.2 um, within the surface layer) at rho = 5 um, carried up along
+  // a flank of slope b to rho - 0.2 um / b.
+  const auto flank = [&](std::vector<Vec3>& pts, double angle_deg, double phi) {
+    const double a = angle_deg * kPi / 180.0;
+    for (int i = 0; i < 20; ++i) {
+      const double s = 1.2e-6 + 0.3e-6 * i;  // all below the surface layer (0.5 um)
+      pts.push_back(plane(4e-6 + s * std::cos(a), s * std::sin(a), phi));
+    }
+  };
+  const auto surface = [&](std::vector<Vec3>& pts, int count, double rho, double phi) {
+    for (int i = 0; i < count; ++i) pts.push_back(plane(rho, 0.2e-6, phi));
+  };
+  SECTION("surface diameter: a sector without a flank fit uses the median flank") {
+    std::vector<Vec3> pts;
+    flank(pts, 30.0, -0.5 * kPi);  // sector 0
+    surface(pts, 5, 5e-6, -0.5 * kPi);
+    surface(pts, 5, 5e-6, 0.5 * kPi);  // sector 1: no flank
+    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 2);
+    CHECK(g.sectors_used == 1);
+    CHECK(g.surface_diameter == Approx(2.0 * (5e-6 - 0.2e-6 / std::tan(ang))).epsilon(1e-9));
+    CHECK(g.surface_diameter_spread < 1e-15);
+  }
+  SECTION("surface diameter: each sector carries its points along its own flank") {
+    std::vector<Vec3> pts;
+    flank(pts, 30.0, -0.5 * kPi);
+    flank(pts, 40.0, 0.5 * kPi);
+    surface(pts, 5, 5e-6, -0.5 * kPi);
+    surface(pts, 5, 5e-6, 0.5 * kPi);
+    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 2);
+    CHECK(g.sectors_used == 2);
+    CHECK(g.angle_deg == Approx(35.0).epsilon(1e-9));
+    const double d30 = 2.0 * (5e-6 - 0.2e-6 / std::tan(ang));
+    const double d40 = 2.0 * (5e-6 - 0.2e-6 / std::tan(40.0 * kPi / 180.0));
+    CHECK(g.surface_diameter_spread == Approx((d40 - d30) / std::sqrt(2.0)).epsilon(1e-9));
+  }
+  SECTION("surface diameter spread: sectors of fewer than 3 surface points are left out") {
+    std::vector<Vec3> pts;
+    flank(pts, 30.0, -0.5 * kPi);
+    flank(pts, 30.0, 0.5 * kPi);
+    surface(pts, 5, 5e-6, -0.5 * kPi);
+    surface(pts, 2, 6e-6, 0.5 * kPi);
+    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 2);
+    CHECK(g.surface_diameter_spread == 0.0);  // one sector's diameter
   }
   SECTION("too few points") {
     const ConeGeometry g = measure_cone({Vec3(1e-6, 0, 0)}, Vec3::Zero(), 0.0, 0.0, r, 8);
