@@ -10,6 +10,7 @@
 
 #include "core/measure/indentation.hpp"
 #include "core/measure/observers.hpp"
+#include "core/model/beam_law.hpp"
 #include "core/model/hertz.hpp"
 #include "core/scene/boundary.hpp"
 #include "core/scene/indenter.hpp"
@@ -407,6 +408,12 @@ TEST_CASE("indentation figures: travels, zone end and the cone's points from the
       return 0.0;
     };
   };
+  // The largest load comes before the crack (the peak, not P_f^max); a bottom-face element
+  // (below the cone region) turns critical on step 1.
+  step_to(0, 0.05 * a);  // the axis element alone in contact: Hertz within the band
+  step_to(0, 0.55 * a);
+  const double p055 = ind.measures().force;
+  sim.critical_step[at(2, 0, 2)] = 1;
   step_to(1, 0.1 * a);
   step_to(2, 0.2 * a);
   // The cone starts on step 2 at the axis element of the top face; a second top-face element
@@ -430,14 +437,32 @@ TEST_CASE("indentation figures: travels, zone end and the cone's points from the
     CHECK(fig("critical_load_end_travel_m") == Approx(0.5 * a).epsilon(1e-9));
     CHECK(fig("critical_load_end_step") == 3);
     CHECK(fig("critical_load_end_contact_radius_m") == contact_end);
-    CHECK(fig("peak_travel_m") == Approx(0.5 * a).epsilon(1e-9));
+    CHECK(fig("peak_travel_m") == Approx(0.55 * a).epsilon(1e-9));
+    CHECK(fig("peak_step") == 0);
+    CHECK(fig("peak_force_N") == p055);
+    CHECK(fig("critical_load_end_N") == p05);
+    CHECK(p05 < p055);
     CHECK(fig("final_travel_m") == Approx(0.49 * a).epsilon(1e-9));
+    CHECK(fig("final_force_N") == ind.measures().force);
+    // The Hertz band counts the rows before the cone's first critical element (the bottom
+    // face's does not end them): the four rows of steps 0, 1 and 2.
+    const IndentationCurve& cv = log.curve();
+    std::size_t inside = 0;
+    for (std::size_t k = 0; k < 4; ++k) {
+      INFO("row " << k << ": under " << cv.under[k] << ", Hertz " << cv.hertz[k] << ", over "
+                  << cv.over[k]);
+      inside += cv.under[k] <= cv.hertz[k] && cv.hertz[k] <= cv.over[k] ? 1 : 0;
+    }
+    CHECK(inside == 1);
+    CHECK(fig("hertz_band_rows") == 4);
+    CHECK(fig("hertz_band_share") == 0.25);
     // Rows before P_f^max had smaller loads: only later ones (or the final state) end the zone.
     CHECK(fig("cone_zone_ended") == 0.0);
-    // At P_f^max: the two elements critical by step 3; at the end: all three, of which
-    // only the one outside the contact zone of P_f^max is a fitted point.
-    CHECK(fig("cone_at_critical_load_end.critical_elements") == 2);
-    CHECK(fig("cone_at_end.critical_elements") == 3);
+    // At P_f^max: the three elements critical by step 3; at the end: all four, three of
+    // them in the upper half, of which only the one outside the contact zone of P_f^max is
+    // a fitted point.
+    CHECK(fig("cone_at_critical_load_end.critical_elements") == 3);  // with the bottom's
+    CHECK(fig("cone_at_end.critical_elements") == 4);
     CHECK(fig("cone_at_end.upper_half") == 3);
     CHECK(fig("cone_at_end.points_used") == 1);
   }
@@ -471,6 +496,113 @@ TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
   CHECK(cols[1].value(sim) == m.force);
   CHECK(cols[2].value(sim) == 1.0);
   CHECK(cols[5].value(sim) == m.hertz_radius);
+}
+
+TEST_CASE("observers: every curve column reads its own quantity", "[indenter]") {
+  const double a = 1e-6;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 1.0;
+  c.groups = {test::face_group("top", 1, +1, 0.6 * a, {false, false, false})};
+  Simulation sim = test::make_sim(test::cubic_sample(3, a), c);
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  IndenterStage& ind = add_indenter(sim);
+  const Group& top = *sim.find_stage<BoundaryStage>()->find("top");
+  REQUIRE(top.members.size() == 9);
+  // A deformed state: the top layer moved by distinct amounts per axis and element, element 4
+  // twisted (its beams bend and twist), element 0 moving; the beam of 4 and 5 broken, elements 0
+  // and 5 critical (0 from step 0).
+  for (std::size_t k = 0; k < top.members.size(); ++k)
+    sim.el.position[static_cast<std::size_t>(top.members[k])] +=
+        Vec3(1.0, -2.0, 3.0) * 1e-9 * static_cast<double>(k + 1);
+  sim.el.orientation[4] = Quat(Eigen::AngleAxisd(0.01, Vec3(0.3, 1.0, -0.2).normalized()));
+  sim.el.velocity[0] = Vec3(0.1, 0.0, 0.0);
+  std::size_t broken = 0;  // the beam of elements 4 and 5
+  while (broken < sim.beams.size() &&
+         !(sim.beams.first[broken] == 4 && sim.beams.second[broken] == 5))
+    ++broken;
+  REQUIRE(broken < sim.beams.size());
+  sim.beams.intact[broken] = 0;
+  sim.critical_step[0] = 0;
+  sim.critical_step[5] = 7;
+  sim.step = 12;
+  indent_to(sim, 0.1 * a);
+  REQUIRE(ind.measures().contacts > 0);
+  const auto cols =
+      make_columns({"step", "time", "kinetic_energy", "elastic_energy", "broken_beams",
+                    "critical_elements", "indenter", "group_force:top", "group_displacement:top"},
+                   sim);
+  const std::vector<std::string> names = {"step",
+                                          "time_s",
+                                          "kinetic_energy_J",
+                                          "elastic_energy_J",
+                                          "broken_beams",
+                                          "critical_elements",
+                                          "travel_m",
+                                          "force_N",
+                                          "contacts",
+                                          "contact_radius_over_m",
+                                          "contact_radius_under_m",
+                                          "hertz_radius_m",
+                                          "top_force_x_N",
+                                          "top_force_y_N",
+                                          "top_force_z_N",
+                                          "top_displacement_x_m",
+                                          "top_displacement_y_m",
+                                          "top_displacement_z_m"};
+  REQUIRE(cols.size() == names.size());
+  std::vector<double> v;
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    CHECK(cols[k].name == names[k]);
+    v.push_back(cols[k].value(sim));
+  }
+  // Independent values.
+  double elastic = 0.0;
+  for (std::size_t b = 0; b < sim.beams.size(); ++b) {
+    if (!sim.beams.intact[b]) continue;
+    const auto i = static_cast<std::size_t>(sim.beams.first[b]);
+    const auto j = static_cast<std::size_t>(sim.beams.second[b]);
+    elastic += beam_loads({sim.el.position[i], sim.el.orientation[i].toRotationMatrix()},
+                          {sim.el.position[j], sim.el.orientation[j].toRotationMatrix()},
+                          sim.beams.ref[b], sim.beam_material)
+                   .energy;
+  }
+  Vec3 force = Vec3::Zero(), moved = Vec3::Zero();
+  for (Index m : top.members) {
+    const auto u = static_cast<std::size_t>(m);
+    force += sim.el.force[u];
+    moved += sim.el.position[u] - sim.position0[u];
+  }
+  moved /= static_cast<double>(top.members.size());
+  const IndenterMeasures& m = ind.measures();
+  CHECK(v[0] == 12.0);
+  CHECK(v[1] == sim.time);
+  CHECK(v[2] == sim.kinetic_energy());
+  CHECK(v[2] > 0.0);
+  CHECK(v[3] == Approx(elastic).epsilon(1e-12));
+  CHECK(v[3] > 0.0);
+  CHECK(v[4] == 1.0);
+  CHECK(v[5] == 2.0);
+  CHECK(v[6] == m.travel);
+  CHECK(v[7] == m.force);
+  CHECK(v[8] == static_cast<double>(m.contacts));
+  CHECK(v[9] == m.contact_radius_over);
+  CHECK(v[10] == m.contact_radius_under);
+  CHECK(v[11] == m.hertz_radius);
+  CHECK(v[9] > v[10]);
+  CHECK(v[11] != v[10]);
+  for (int k = 0; k < 3; ++k) {
+    CHECK(v[12 + static_cast<std::size_t>(k)] == Approx(force[k]).epsilon(1e-12));
+    CHECK(v[15 + static_cast<std::size_t>(k)] == Approx(moved[k]).epsilon(1e-12));
+  }
+  CHECK(moved.x() == Approx(5e-9));  // the mean of 1 .. 9 nm
+  // The broken beam's energy is left out (it is not zero: element 4 is twisted).
+  const BeamLoads lost = beam_loads({sim.el.position[4], sim.el.orientation[4].toRotationMatrix()},
+                                    {sim.el.position[5], sim.el.orientation[5].toRotationMatrix()},
+                                    sim.beams.ref[broken], sim.beam_material);
+  CHECK(lost.energy > 1e-6 * elastic);
+  CHECK_THROWS_WITH(make_columns({"group_force:bottom"}, sim),
+                    Catch::Contains("no boundary group named 'bottom'"));
 }
 
 TEST_CASE("indentation: contact-radius band share and critical loads on curves", "[indenter]") {
