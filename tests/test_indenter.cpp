@@ -466,8 +466,9 @@ TEST_CASE("indentation figures: travels, zone end and the cone's points from the
     CHECK(fig("cone_at_end.upper_half") == 3);
     CHECK(fig("cone_at_end.points_used") == 1);
   }
-  // The final state 82 % of P_f^max: the zone has ended (below 90 %).
-  step_to(5, 0.46 * a);
+  // The final state (not a curve row) 82 % of P_f^max: the zone has ended (below 90 %).
+  sim.step = 5;
+  indent_to(sim, 0.46 * a);
   const double ratio = ind.measures().force / p05;
   INFO("P / P_f^max = " << ratio);
   REQUIRE(ratio > 0.8);
