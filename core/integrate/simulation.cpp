@@ -197,7 +197,8 @@ template <bool Virial>
 void Simulation::gather_interleaved(const std::size_t* ids) {
   constexpr int K = kGatherGroup;
 #if defined(__AVX512VL__) && defined(__FMA__)
-  const double* L = beams.load.data()->force1.data();  // 9 packed doubles per beam
+  // 9 packed doubles per beam; none without beams (data() is then null: no member access).
+  const double* L = beams.load.empty() ? nullptr : beams.load.data()->force1.data();
   const Index* beam = incidence.beam.data();
   const std::uint8_t* side = incidence.side.data();
   constexpr __mmask8 k3 = 0x7;
