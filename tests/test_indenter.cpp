@@ -69,7 +69,7 @@ TEST_CASE("hertz: force law and effective constants match eq. 5-7", "[indenter]"
   for (double gap : {1e-12, 1e-9}) {
     const HertzContact c = hertz_contact(ci, Ri, ci + (Ri + rj + gap) * dir, rj, e_star, r_star);
     CHECK(c.force_on_element.isZero());
-    CHECK(c.overlap <= 0.0);
+    CHECK(c.overlap == Approx(-gap).epsilon(1e-6));  // the (negative) overlap, not 0
   }
   // Sphere on flat: a² = R δ when P = 4/3 E* √R δ^{3/2} (DESIGN.md 3.5).
   const double delta = 2e-7;
@@ -275,8 +275,27 @@ TEST_CASE("indenter: start above the bounding box centre with its gap, the per-s
   indent_to(sim, 1.005 * 0.4 * a);
   CHECK(ind.wants_stop(sim, reason));
   CHECK(reason == "max_travel");
+  // Exactly at the travel limit: stop.
+  sim.config.stop.max_travel = ind.start().y() - ind.centre().y();
+  CHECK(ind.wants_stop(sim, reason));
   sim.config.stop.max_travel = std::numeric_limits<double>::infinity();
   CHECK(ind.progress(sim) == -1.0);
+  // 0.05a past the gap: the two top elements at (2a, 2a, 0) and (2a, 2a, a) touch, at
+  // rho = a/2 from the axis (x = 2a, z = 0.5a): over-estimate a, under-estimate a/2.
+  indent_to(sim, 0.2e-6 + 0.05 * a);
+  CHECK(ind.measures().contacts == 2);
+  CHECK(ind.measures().contact_radius_over == Approx(a).epsilon(1e-12));
+  CHECK(ind.measures().contact_radius_under == Approx(0.5 * a).epsilon(1e-12));
+  const auto figs = indentation_figures(sim, IndentationLog{});
+  const auto fig = [&](const std::string& k) {
+    for (const auto& f : figs)
+      if (f.key == k) return f.value;
+    FAIL("no figure " << k);
+    return 0.0;
+  };
+  CHECK(fig("axis_x_m") == Approx(2.0 * a).epsilon(1e-15));
+  CHECK(fig("axis_z_m") == Approx(0.5 * a).epsilon(1e-15));
+  CHECK(fig("top_y_m") == Approx(2.5 * a).epsilon(1e-15));
 
   // The indenter may move at most 1 % of the smallest element radius (a/4) per step.
   const double limit = 0.01 * 0.25 * a / sim.dt;
@@ -290,6 +309,19 @@ TEST_CASE("indenter: start above the bounding box centre with its gap, the per-s
       IndenterStage(sim, spec),
       Catch::Contains("indenter.velocity") &&
           Catch::Contains("more than 1 % of the smallest element radius (2.5e-07 m)"));
+
+  // One contact, off the axis: two elements, the indenter above x = a/2, the higher one (at
+  // x = a, 0.3a up) touches first: over-estimate a, under-estimate a/2 (its distance).
+  RunConfig c2 = c;
+  c2.indenter.gap = 0.0;
+  Simulation two = test::make_sim(
+      test::list_sample({Vec3(0, 0, 0), Vec3(a, 0.3 * a, 0)}, {0.5 * a, 0.5 * a}, {}), c2);
+  IndenterStage& one = add_indenter(two);
+  CHECK(one.start().x() == Approx(0.5 * a).epsilon(1e-15));
+  indent_to(two, 0.1 * a);
+  CHECK(one.measures().contacts == 1);
+  CHECK(one.measures().contact_radius_over == Approx(a).epsilon(1e-12));
+  CHECK(one.measures().contact_radius_under == Approx(0.5 * a).epsilon(1e-12));
 }
 
 TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]") {
@@ -318,6 +350,7 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     CHECK_FALSE(ind.wants_stop(sim, reason));
     CHECK(ind.cracked());
     CHECK(ind.crack_start().step == 0);
+    CHECK(ind.cone_critical_count(sim) == 1);
   }
   SECTION("with critical elements (hydrostatic), broken beams do not start the cone") {
     Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
@@ -358,6 +391,31 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     indent_to(sim, 0.02 * a);
     CHECK(ind.measures().force < 0.1 * p03);
     CHECK_FALSE(ind.wants_stop(sim, reason));
+  }
+  SECTION("a crack below an earlier peak: P_f^max starts at the crack, ruin from the peak") {
+    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+    IndenterStage& ind = add_indenter(sim);
+    sim.step = 1;
+    indent_to(sim, 0.35 * a);
+    const double p035 = ind.measures().force;
+    sim.step = 2;
+    indent_to(sim, 0.3 * a);
+    const double p03 = ind.measures().force;
+    sim.critical_step[at(2, 4, 2)] = 2;
+    CHECK_FALSE(ind.wants_stop(sim, reason));
+    REQUIRE(ind.cracked());
+    CHECK(ind.peak_after_crack().force == ind.crack_start().force);
+    CHECK(ind.peak_after_crack().step == 2);
+    CHECK(ind.peak().step == 1);
+    // Between half the load at the crack and half the peak: ruin (against the peak).
+    sim.step = 3;
+    indent_to(sim, 0.26 * a);
+    const double p = ind.measures().force;
+    INFO("P(0.35a) " << p035 << " N, P(0.3a) " << p03 << " N, P(0.26a) " << p << " N");
+    REQUIRE(p > 0.5 * p03);
+    REQUIRE(p < 0.5 * p035);
+    CHECK(ind.wants_stop(sim, reason));
+    CHECK(reason == "ruin");
   }
   SECTION("ruin: below the fraction of the peak load, not of the load at the crack") {
     Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
@@ -478,6 +536,51 @@ TEST_CASE("indentation figures: travels, zone end and the cone's points from the
   // height still counts in the upper half.
   sim.el.position[at(2, 4, 2)].y() = 0.5 * a;
   CHECK(figures()("cone_at_end.upper_half") == 3);
+}
+
+TEST_CASE("indentation figures: a 30 deg cone of critical lattice elements is measured",
+          "[indenter]") {
+  // A 17^3 sc block of spacing a (top face 16.5a, axis x = z = 8a, cone region y >= 8a).
+  // The elements within a/2 (vertically) of a 30 deg flank from a surface ring of radius 4a
+  // are made critical; the figures fit them in 8 sectors with the mean element radius a/2
+  // (the surface layer one diameter, a, deep).
+  const double a = 1e-6;
+  const int n = 17;
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 1.0;
+  c.stop.max_travel = a;
+  Simulation sim = test::make_sim(test::cubic_sample(n, a), c);
+  IndenterStage& ind = add_indenter(sim);
+  REQUIRE(ind.cone_floor_y() == Approx(8.0 * a));
+  const double slope = std::tan(30.0 * kPi / 180.0);
+  sim.step = 1;
+  indent_to(sim, 0.1 * a);  // contact zone 1.5a
+  std::int64_t marked = 0;
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const Vec3& p = sim.position0[i];
+    const double rho = std::hypot(p.x() - 8.0 * a, p.z() - 8.0 * a);
+    const double depth = 16.5 * a - p.y();
+    if (p.y() >= 8.0 * a && rho >= 4.0 * a && std::abs(depth - (rho - 4.0 * a) * slope) < 0.5 * a) {
+      sim.critical_step[i] = 1;
+      ++marked;
+    }
+  }
+  const auto figs = indentation_figures(sim, IndentationLog{});
+  const auto fig = [&](const std::string& k) {
+    for (const auto& f : figs)
+      if (f.key == k) return f.value;
+    FAIL("no figure " << k);
+    return 0.0;
+  };
+  INFO(marked << " critical: angle " << fig("cone_at_end.angle_deg") << " deg, diameter "
+              << fig("cone_at_end.surface_diameter_m") << " m");
+  CHECK(fig("cone_at_end.critical_elements") == static_cast<double>(marked));
+  CHECK(fig("cone_at_end.sectors_used") == 8);
+  // The lattice's steps (a) against the flank's depth range (about 4a): a few degrees
+  // (measured 28.9 deg and 8.13a).
+  CHECK(fig("cone_at_end.angle_deg") == Approx(30.0).margin(3.0));
+  CHECK(fig("cone_at_end.surface_diameter_m") == Approx(8.0 * a).margin(a));
 }
 
 TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
@@ -617,6 +720,10 @@ TEST_CASE("indentation: contact-radius band share and critical loads on curves",
   CHECK(a.rows == 5);
   CHECK(a.inside == 3);
   CHECK(a.share == Approx(0.6));
+  // The band's edges belong to it.
+  const ContactRadiusAgreement edges =
+      contact_radius_agreement({3, 3}, {0.2, 0.2}, {0.6, 0.6}, {0.2, 0.6}, {0, 0});
+  CHECK(edges.inside == 2);
 
   // Fig. 15 shape: loading, cone (slow growth, load rising), ruin (fast growth, load falling).
   std::vector<double> step, force, crit;
@@ -657,6 +764,11 @@ TEST_CASE("indentation: contact-radius band share and critical loads on curves",
   CHECK(later.max_force == 0.2);
   CHECK_FALSE(later.ended);
   CHECK(critical_loads({0, 1, 2, 3}, {0.5, 0.1, 0.2, 0.17}, {0, 1, 2, 3}).ended);
+  // Ties: the earliest row.
+  CHECK(critical_loads({0, 1, 2, 3, 4}, {0.1, 0.2, 0.3, 0.3, 0.2}, {0, 1, 2, 3, 4}).max_step == 2);
+  // No growth of the critical count in the cone zone: the growth ratio is undefined (NaN).
+  CHECK(std::isnan(
+      critical_loads({0, 1, 2, 3, 4}, {0.1, 0.2, 0.3, 0.2, 0.1}, {0, 2, 2, 5, 9}).growth_ratio));
   // Never cracked.
   const CriticalLoads none = critical_loads({0, 1}, {0.1, 0.2}, {0, 0});
   CHECK_FALSE(none.cracked);
@@ -811,6 +923,31 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
     CHECK(g.angle_spread_deg == 0.0);
     CHECK(g.length_spread == 0.0);
     CHECK(g.surface_diameter_spread == 0.0);
+  }
+  SECTION("exact points and one 5 nm off the flank: the round-off floor rejects it") {
+    // The floor (1e-9 of the largest rho) keeps a noise-free fit from rejecting its own
+    // round-off; it is far below a real displacement.
+    auto pts = cone_points(axis, top, 30.0, d, l, 0.0, 0.0, 8, 1);
+    const double ang = 30.0 * kPi / 180.0, s = 4e-6;
+    pts.emplace_back(axis.x() + 0.5 * d + s * std::cos(ang), top - s * std::sin(ang) - 5e-9,
+                     axis.z() + 1e-9);
+    const ConeGeometry g = measure_cone(pts, axis, top, 2.6e-6, r, 8);
+    CHECK(g.inliers == 8 * 35);
+  }
+  SECTION("the surface layer is one element diameter deep") {
+    // One sector: 8 ring points at depth 0 and rho = d/2, and a 30 deg flank that meets the
+    // surface 1 um further out, sampled every 0.1 um from 0.1 um below the layer (10 points
+    // within a second diameter). Only the ring gives the surface diameter.
+    const double ang = 30.0 * kPi / 180.0, rho0 = 0.5 * d + 1e-6;
+    std::vector<Vec3> pts;
+    for (int i = 0; i < 8; ++i) pts.emplace_back(axis.x() + 0.5 * d, top, axis.z());
+    for (int i = 0; i < 60; ++i) {
+      const double s = 1.2e-6 + 0.1e-6 * i;
+      pts.emplace_back(axis.x() + rho0 + s * std::cos(ang), top - s * std::sin(ang), axis.z());
+    }
+    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 1);
+    CHECK(g.angle_deg == Approx(30.0).epsilon(1e-9));
+    CHECK(g.surface_diameter == Approx(d).epsilon(1e-9));
   }
   SECTION("points at azimuth 180 deg belong to the last sector") {
     // dz = 0 and dx < 0: atan2 gives +pi exactly, the upper end of the last sector.
