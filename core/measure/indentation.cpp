@@ -291,9 +291,10 @@ std::vector<IndentationFigure> indentation_figures(const Simulation& sim,
   const IndentationCurve& c = log.curve();
   const CriticalLoads cl = critical_loads(c.step, c.force, c.critical);
   // Ruin reached: a later row (or the final state) has lost 10 % of P_f^max.
-  bool ended = end.reached && m.force < 0.9 * end.force;
+  const double ruin_load = (1.0 - kRuinDrop) * end.force;
+  bool ended = end.reached && m.force < ruin_load;
   for (std::size_t i = 0; i < c.step.size() && end.reached; ++i)
-    if (c.step[i] > static_cast<double>(end.step) && c.force[i] < 0.9 * end.force) ended = true;
+    if (c.step[i] > static_cast<double>(end.step) && c.force[i] < ruin_load) ended = true;
   f.push_back({"cone_zone_ended", ended ? 1.0 : 0.0, true});
   f.push_back({"critical_growth_ratio", cl.growth_ratio, false});
   const ContactRadiusAgreement a =

@@ -58,8 +58,11 @@ struct CriticalLoads {
   bool ended = false;
   double growth_ratio = std::numeric_limits<double>::quiet_NaN();
 };
+// The load drop below P_f^max that marks the ruin zone (10 %): critical_loads' default and
+// the cone_zone_ended figure of indentation_figures.
+constexpr double kRuinDrop = 0.1;
 CriticalLoads critical_loads(const std::vector<double>& step, const std::vector<double>& force,
-                             const std::vector<double>& critical, double drop_fraction = 0.1);
+                             const std::vector<double>& critical, double drop_fraction = kRuinDrop);
 
 // ---- (c) Hertzian cone geometry (paper Fig. 11/17, Table 5) -------------------------------
 struct ConeGeometry {
