@@ -341,10 +341,17 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     FAIL("no beam " << p << " - " << q);
     return std::size_t{0};
   };
+  // Catch runs the case once per section: each starts from a fresh block.
+  Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
+  IndenterStage& ind = add_indenter(sim);
   std::string reason;
+  // The load on step `step` at travel `travel`.
+  const auto load_at = [&](std::int64_t step, double travel) {
+    sim.step = step;
+    indent_to(sim, travel);
+    return ind.measures().force;
+  };
   SECTION("a critical element of step 0 in the cone starts it") {
-    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
-    IndenterStage& ind = add_indenter(sim);
     indent_to(sim, 0.1 * a);
     sim.critical_step[at(2, 4, 2)] = 0;
     CHECK_FALSE(ind.wants_stop(sim, reason));
@@ -353,8 +360,6 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     CHECK(ind.cone_critical_count(sim) == 1);
   }
   SECTION("with critical elements (hydrostatic), broken beams do not start the cone") {
-    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
-    IndenterStage& ind = add_indenter(sim);
     indent_to(sim, 0.1 * a);
     sim.critical_step[at(2, 0, 2)] = 0;                         // below the cone region
     sim.beams.intact[beam(sim, at(2, 3, 2), at(2, 4, 2))] = 0;  // both ends in it
@@ -362,45 +367,29 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     CHECK_FALSE(ind.cracked());
   }
   SECTION("without critical elements (rankine), a broken beam with both ends in the cone") {
-    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
-    IndenterStage& ind = add_indenter(sim);
-    sim.step = 1;
-    indent_to(sim, 0.1 * a);
+    load_at(1, 0.1 * a);
     sim.beams.intact[beam(sim, at(2, 1, 2), at(2, 2, 2))] = 0;  // one end below y = 2a
     CHECK_FALSE(ind.wants_stop(sim, reason));
     CHECK_FALSE(ind.cracked());
-    sim.step = 2;
-    indent_to(sim, 0.1 * a);
+    load_at(2, 0.1 * a);
     sim.beams.intact[beam(sim, at(2, 2, 2), at(2, 3, 2))] = 0;
     CHECK_FALSE(ind.wants_stop(sim, reason));
     CHECK(ind.cracked());
     CHECK(ind.crack_start().step == 2);
   }
   SECTION("the peak is the first step of the largest load; no ruin without a crack") {
-    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
-    IndenterStage& ind = add_indenter(sim);
-    sim.step = 1;
-    indent_to(sim, 0.3 * a);
-    const double p03 = ind.measures().force;
-    sim.step = 2;
-    indent_to(sim, 0.3 * a);  // the same load again
+    const double p03 = load_at(1, 0.3 * a);
+    load_at(2, 0.3 * a);  // the same load again
     CHECK(ind.peak().step == 1);
     // Unloaded far below half the peak without a crack: an uncracked block that unloads is
     // not ruined.
-    sim.step = 3;
-    indent_to(sim, 0.02 * a);
+    load_at(3, 0.02 * a);
     CHECK(ind.measures().force < 0.1 * p03);
     CHECK_FALSE(ind.wants_stop(sim, reason));
   }
   SECTION("a crack below an earlier peak: P_f^max starts at the crack, ruin from the peak") {
-    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
-    IndenterStage& ind = add_indenter(sim);
-    sim.step = 1;
-    indent_to(sim, 0.35 * a);
-    const double p035 = ind.measures().force;
-    sim.step = 2;
-    indent_to(sim, 0.3 * a);
-    const double p03 = ind.measures().force;
+    const double p035 = load_at(1, 0.35 * a);
+    const double p03 = load_at(2, 0.3 * a);
     sim.critical_step[at(2, 4, 2)] = 2;
     CHECK_FALSE(ind.wants_stop(sim, reason));
     REQUIRE(ind.cracked());
@@ -408,9 +397,7 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     CHECK(ind.peak_after_crack().step == 2);
     CHECK(ind.peak().step == 1);
     // Between half the load at the crack and half the peak: ruin (against the peak).
-    sim.step = 3;
-    indent_to(sim, 0.26 * a);
-    const double p = ind.measures().force;
+    const double p = load_at(3, 0.26 * a);
     INFO("P(0.35a) " << p035 << " N, P(0.3a) " << p03 << " N, P(0.26a) " << p << " N");
     REQUIRE(p > 0.5 * p03);
     REQUIRE(p < 0.5 * p035);
@@ -418,21 +405,13 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
     CHECK(reason == "ruin");
   }
   SECTION("ruin: below the fraction of the peak load, not of the load at the crack") {
-    Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
-    IndenterStage& ind = add_indenter(sim);
-    sim.step = 1;
-    indent_to(sim, 0.1 * a);
-    const double p01 = ind.measures().force;
+    const double p01 = load_at(1, 0.1 * a);
     sim.critical_step[at(2, 4, 2)] = 1;
     CHECK_FALSE(ind.wants_stop(sim, reason));
     REQUIRE(ind.cracked());
-    sim.step = 2;
-    indent_to(sim, 0.3 * a);
-    const double p03 = ind.measures().force;
+    const double p03 = load_at(2, 0.3 * a);
     CHECK_FALSE(ind.wants_stop(sim, reason));
-    sim.step = 3;
-    indent_to(sim, 0.2 * a);
-    const double p02 = ind.measures().force;
+    const double p02 = load_at(3, 0.2 * a);
     INFO("P(0.1a) " << p01 << " N, P(0.2a) " << p02 << " N, P(0.3a) " << p03 << " N");
     REQUIRE(p02 > 0.5 * p01);
     REQUIRE(p02 < 0.5 * p03);
