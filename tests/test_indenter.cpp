@@ -44,6 +44,23 @@ std::int64_t brute_force_contacts(const Simulation& sim, const IndenterStage& in
   return n;
 }
 
+// The test configuration with a 5 um indenter at 1 m/s and a travel limit.
+RunConfig indenter_config(double max_travel) {
+  RunConfig c = test::basic_config();
+  c.indenter.radius = 5e-6;
+  c.indenter.velocity = 1.0;
+  c.stop.max_travel = max_travel;
+  return c;
+}
+
+// The value of summary figure `key`.
+double figure(const std::vector<IndentationFigure>& figs, const std::string& key) {
+  for (const auto& f : figs)
+    if (f.key == key) return f.value;
+  FAIL("no figure " << key);
+  return 0.0;
+}
+
 }  // namespace
 
 TEST_CASE("hertz: force law and effective constants match eq. 5-7", "[indenter]") {
@@ -169,10 +186,7 @@ TEST_CASE("indenter: neighbour list is rebuilt as the indenter moves", "[indente
 
 TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter]") {
   const double a = 1e-6;
-  RunConfig c = test::basic_config();
-  c.indenter.radius = 5e-6;
-  c.indenter.velocity = 1.0;
-  c.stop.max_travel = 0.4 * a;
+  RunConfig c = indenter_config(0.4 * a);
   c.stop.ruin_fraction = 0.5;
   Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
   IndenterStage& ind = add_indenter(sim);
@@ -217,12 +231,7 @@ TEST_CASE("indenter: stops at max travel and on ruin after cracking", "[indenter
   CHECK(reason == "max_travel");
   // Summary figures: P_f^min and P_f^max from the per-step bookkeeping.
   const auto figs = indentation_figures(sim, IndentationLog{});
-  auto fig = [&](const std::string& k) {
-    for (const auto& f : figs)
-      if (f.key == k) return f.value;
-    FAIL("no figure " << k);
-    return 0.0;
-  };
+  const auto fig = [&](const std::string& k) { return figure(figs, k); };
   CHECK(fig("critical_load_start_N") == Approx(p03));
   CHECK(fig("critical_load_start_step") == 11);
   // The load rose again after the ruin check (travel 0.41a): P_f^max is that larger load.
@@ -249,11 +258,8 @@ TEST_CASE("indenter: start above the bounding box centre with its gap, the per-s
         pos.emplace_back(a * i, a * j, a * k);
         radius.push_back(i == 2 && j == 1 && k == 0 ? 0.25 * a : 0.5 * a);
       }
-  RunConfig c = test::basic_config();
-  c.indenter.radius = 5e-6;
+  RunConfig c = indenter_config(0.4 * a);
   c.indenter.gap = 0.2e-6;
-  c.indenter.velocity = 1.0;
-  c.stop.max_travel = 0.4 * a;
   c.integrator.auto_time_step = false;  // no beams to estimate it from
   c.integrator.time_step = 1e-11;
   Simulation sim = test::make_sim(test::list_sample(pos, radius, {}), c);
@@ -287,12 +293,7 @@ TEST_CASE("indenter: start above the bounding box centre with its gap, the per-s
   CHECK(ind.measures().contact_radius_over == Approx(a).epsilon(1e-12));
   CHECK(ind.measures().contact_radius_under == Approx(0.5 * a).epsilon(1e-12));
   const auto figs = indentation_figures(sim, IndentationLog{});
-  const auto fig = [&](const std::string& k) {
-    for (const auto& f : figs)
-      if (f.key == k) return f.value;
-    FAIL("no figure " << k);
-    return 0.0;
-  };
+  const auto fig = [&](const std::string& k) { return figure(figs, k); };
   CHECK(fig("axis_x_m") == Approx(2.0 * a).epsilon(1e-15));
   CHECK(fig("axis_z_m") == Approx(0.5 * a).epsilon(1e-15));
   CHECK(fig("top_y_m") == Approx(2.5 * a).epsilon(1e-15));
@@ -326,10 +327,7 @@ TEST_CASE("indenter: start above the bounding box centre with its gap, the per-s
 
 TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]") {
   const double a = 1e-6;
-  RunConfig c = test::basic_config();
-  c.indenter.radius = 5e-6;
-  c.indenter.velocity = 1.0;
-  c.stop.max_travel = a;
+  RunConfig c = indenter_config(a);
   c.stop.ruin_fraction = 0.5;
   // 5 x 5 x 5, cone region y >= 2a (index (i * 5 + j) * 5 + k, y = j a).
   const auto at = [](int i, int j, int k) { return static_cast<std::size_t>((i * 5 + j) * 5 + k); };
@@ -423,10 +421,7 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
 TEST_CASE("indentation figures: travels, zone end and the cone's points from the run",
           "[indenter]") {
   const double a = 1e-6;
-  RunConfig c = test::basic_config();
-  c.indenter.radius = 5e-6;
-  c.indenter.velocity = 1.0;
-  c.stop.max_travel = a;
+  RunConfig c = indenter_config(a);
   Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
   IndenterStage& ind = add_indenter(sim);
   const auto at = [](int i, int j, int k) { return static_cast<std::size_t>((i * 5 + j) * 5 + k); };
@@ -437,13 +432,7 @@ TEST_CASE("indentation figures: travels, zone end and the cone's points from the
     log.record(sim);
   };
   const auto figures = [&] {
-    const auto figs = indentation_figures(sim, log);
-    return [figs](const std::string& k) {
-      for (const auto& f : figs)
-        if (f.key == k) return f.value;
-      FAIL("no figure " << k);
-      return 0.0;
-    };
+    return [figs = indentation_figures(sim, log)](const std::string& k) { return figure(figs, k); };
   };
   // The largest load comes before the crack (the peak, not P_f^max); a bottom-face element
   // (below the cone region) turns critical on step 1.
@@ -525,10 +514,7 @@ TEST_CASE("indentation figures: a 30 deg cone of critical lattice elements is me
   // (the surface layer one diameter, a, deep).
   const double a = 1e-6;
   const int n = 17;
-  RunConfig c = test::basic_config();
-  c.indenter.radius = 5e-6;
-  c.indenter.velocity = 1.0;
-  c.stop.max_travel = a;
+  RunConfig c = indenter_config(a);
   Simulation sim = test::make_sim(test::cubic_sample(n, a), c);
   IndenterStage& ind = add_indenter(sim);
   REQUIRE(ind.cone_floor_y() == Approx(8.0 * a));
@@ -546,12 +532,7 @@ TEST_CASE("indentation figures: a 30 deg cone of critical lattice elements is me
     }
   }
   const auto figs = indentation_figures(sim, IndentationLog{});
-  const auto fig = [&](const std::string& k) {
-    for (const auto& f : figs)
-      if (f.key == k) return f.value;
-    FAIL("no figure " << k);
-    return 0.0;
-  };
+  const auto fig = [&](const std::string& k) { return figure(figs, k); };
   INFO(marked << " critical: angle " << fig("cone_at_end.angle_deg") << " deg, diameter "
               << fig("cone_at_end.surface_diameter_m") << " m");
   CHECK(fig("cone_at_end.critical_elements") == static_cast<double>(marked));
@@ -583,9 +564,7 @@ TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
 
 TEST_CASE("observers: every curve column reads its own quantity", "[indenter]") {
   const double a = 1e-6;
-  RunConfig c = test::basic_config();
-  c.indenter.radius = 5e-6;
-  c.indenter.velocity = 1.0;
+  RunConfig c = indenter_config(std::numeric_limits<double>::infinity());
   c.groups = {test::face_group("top", 1, +1, 0.6 * a, {false, false, false})};
   Simulation sim = test::make_sim(test::cubic_sample(3, a), c);
   sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
@@ -989,23 +968,25 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
   const auto surface = [&](std::vector<Vec3>& pts, int count, double rho, double phi) {
     for (int i = 0; i < count; ++i) pts.push_back(plane(rho, 0.2e-6, phi));
   };
-  SECTION("surface diameter: a sector without a flank fit uses the median flank") {
+  // Sectors 0 (azimuth -90 deg) and 1 (+90 deg) of 2: a flank at the angle given (none for
+  // 0), and `count` surface points at rho.
+  const auto two_sectors = [&](double angle0, double angle1, int count0, double rho0, int count1,
+                               double rho1) {
     std::vector<Vec3> pts;
-    flank(pts, 30.0, -0.5 * kPi);  // sector 0
-    surface(pts, 5, 5e-6, -0.5 * kPi);
-    surface(pts, 5, 5e-6, 0.5 * kPi);  // sector 1: no flank
-    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 2);
+    if (angle0 > 0.0) flank(pts, angle0, -0.5 * kPi);
+    if (angle1 > 0.0) flank(pts, angle1, 0.5 * kPi);
+    surface(pts, count0, rho0, -0.5 * kPi);
+    surface(pts, count1, rho1, 0.5 * kPi);
+    return measure_cone(pts, axis, top, 0.0, r, 2);
+  };
+  SECTION("surface diameter: a sector without a flank fit uses the median flank") {
+    const ConeGeometry g = two_sectors(30.0, 0.0, 5, 5e-6, 5, 5e-6);
     CHECK(g.sectors_used == 1);
     CHECK(g.surface_diameter == Approx(2.0 * (5e-6 - 0.2e-6 / std::tan(ang))).epsilon(1e-9));
     CHECK(g.surface_diameter_spread < 1e-15);
   }
   SECTION("surface diameter: each sector carries its points along its own flank") {
-    std::vector<Vec3> pts;
-    flank(pts, 30.0, -0.5 * kPi);
-    flank(pts, 40.0, 0.5 * kPi);
-    surface(pts, 5, 5e-6, -0.5 * kPi);
-    surface(pts, 5, 5e-6, 0.5 * kPi);
-    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 2);
+    const ConeGeometry g = two_sectors(30.0, 40.0, 5, 5e-6, 5, 5e-6);
     CHECK(g.sectors_used == 2);
     CHECK(g.angle_deg == Approx(35.0).epsilon(1e-9));
     const double d30 = 2.0 * (5e-6 - 0.2e-6 / std::tan(ang));
@@ -1013,12 +994,7 @@ TEST_CASE("indentation: cone geometry of a known cone is recovered", "[indenter]
     CHECK(g.surface_diameter_spread == Approx((d40 - d30) / std::sqrt(2.0)).epsilon(1e-9));
   }
   SECTION("surface diameter spread: sectors of fewer than 3 surface points are left out") {
-    std::vector<Vec3> pts;
-    flank(pts, 30.0, -0.5 * kPi);
-    flank(pts, 30.0, 0.5 * kPi);
-    surface(pts, 5, 5e-6, -0.5 * kPi);
-    surface(pts, 2, 6e-6, 0.5 * kPi);
-    const ConeGeometry g = measure_cone(pts, axis, top, 0.0, r, 2);
+    const ConeGeometry g = two_sectors(30.0, 30.0, 5, 5e-6, 2, 6e-6);
     CHECK(g.surface_diameter_spread == 0.0);  // one sector's diameter
   }
   SECTION("too few points") {
