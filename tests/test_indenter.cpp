@@ -53,6 +53,16 @@ RunConfig indenter_config(double max_travel) {
   return c;
 }
 
+// The index of the beam from element p to element q.
+std::size_t beam_between(const Simulation& sim, std::size_t p, std::size_t q) {
+  for (std::size_t b = 0; b < sim.beams.size(); ++b)
+    if (static_cast<std::size_t>(sim.beams.first[b]) == p &&
+        static_cast<std::size_t>(sim.beams.second[b]) == q)
+      return b;
+  FAIL("no beam " << p << " - " << q);
+  return 0;
+}
+
 // The value of summary figure `key`.
 double figure(const std::vector<IndentationFigure>& figs, const std::string& key) {
   for (const auto& f : figs)
@@ -331,14 +341,6 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
   c.stop.ruin_fraction = 0.5;
   // 5 x 5 x 5, cone region y >= 2a (index (i * 5 + j) * 5 + k, y = j a).
   const auto at = [](int i, int j, int k) { return static_cast<std::size_t>((i * 5 + j) * 5 + k); };
-  const auto beam = [&](const Simulation& sim, std::size_t p, std::size_t q) {
-    for (std::size_t b = 0; b < sim.beams.size(); ++b)
-      if (static_cast<std::size_t>(sim.beams.first[b]) == p &&
-          static_cast<std::size_t>(sim.beams.second[b]) == q)
-        return b;
-    FAIL("no beam " << p << " - " << q);
-    return std::size_t{0};
-  };
   // Catch runs the case once per section: each starts from a fresh block.
   Simulation sim = test::make_sim(test::cubic_sample(5, a), c);
   IndenterStage& ind = add_indenter(sim);
@@ -360,17 +362,17 @@ TEST_CASE("indenter: the cone's start, peak and ruin bookkeeping", "[indenter]")
   SECTION("with critical elements (hydrostatic), broken beams do not start the cone") {
     indent_to(sim, 0.1 * a);
     sim.critical_step[at(2, 0, 2)] = 0;                         // below the cone region
-    sim.beams.intact[beam(sim, at(2, 3, 2), at(2, 4, 2))] = 0;  // both ends in it
+    sim.beams.intact[beam_between(sim, at(2, 3, 2), at(2, 4, 2))] = 0;  // both ends in it
     CHECK_FALSE(ind.wants_stop(sim, reason));
     CHECK_FALSE(ind.cracked());
   }
   SECTION("without critical elements (rankine), a broken beam with both ends in the cone") {
     load_at(1, 0.1 * a);
-    sim.beams.intact[beam(sim, at(2, 1, 2), at(2, 2, 2))] = 0;  // one end below y = 2a
+    sim.beams.intact[beam_between(sim, at(2, 1, 2), at(2, 2, 2))] = 0;  // one end below y = 2a
     CHECK_FALSE(ind.wants_stop(sim, reason));
     CHECK_FALSE(ind.cracked());
     load_at(2, 0.1 * a);
-    sim.beams.intact[beam(sim, at(2, 2, 2), at(2, 3, 2))] = 0;
+    sim.beams.intact[beam_between(sim, at(2, 2, 2), at(2, 3, 2))] = 0;
     CHECK_FALSE(ind.wants_stop(sim, reason));
     CHECK(ind.cracked());
     CHECK(ind.crack_start().step == 2);
@@ -579,11 +581,7 @@ TEST_CASE("observers: every curve column reads its own quantity", "[indenter]") 
         Vec3(1.0, -2.0, 3.0) * 1e-9 * static_cast<double>(k + 1);
   sim.el.orientation[4] = Quat(Eigen::AngleAxisd(0.01, Vec3(0.3, 1.0, -0.2).normalized()));
   sim.el.velocity[0] = Vec3(0.1, 0.0, 0.0);
-  std::size_t broken = 0;  // the beam of elements 4 and 5
-  while (broken < sim.beams.size() &&
-         !(sim.beams.first[broken] == 4 && sim.beams.second[broken] == 5))
-    ++broken;
-  REQUIRE(broken < sim.beams.size());
+  const std::size_t broken = beam_between(sim, 4, 5);
   sim.beams.intact[broken] = 0;
   sim.critical_step[0] = 0;
   sim.critical_step[5] = 7;
