@@ -1,8 +1,9 @@
 // Boundary groups (core/scene/boundary): region selection, prescribed rigid motion, release,
 // applied forces.
+#include <algorithm>
 #include <catch2/catch.hpp>
-
 #include <cmath>
+#include <numbers>
 
 #include "core/scene/boundary.hpp"
 #include "core/state/error.hpp"
@@ -146,4 +147,151 @@ TEST_CASE("boundary: fixed components, release and applied force", "[boundary]")
   none.region.min = Vec3::Constant(1.0);
   none.region.max = Vec3::Constant(2.0);
   CHECK_THROWS_WITH(BoundaryStage(sim, {none}), Catch::Contains("nothing"));
+}
+
+TEST_CASE("boundary: a prescribed group keeps the imposed angular velocity under torques",
+          "[boundary]") {
+  // Guards against: a prescribed group's rotation DOFs left free: the second half kick adds
+  // h T / I to the imposed omega. A translating face group whose neighbours are turned so
+  // that their beams put torques on it; its angular velocity must stay exactly 0.
+  RunConfig c = test::basic_config();
+  GroupSpec g = test::face_group("slide", 0, -1, 1.2e-6, {false, false, false});
+  g.has_velocity = true;
+  g.velocity = Vec3(0.01, 0, 0);
+  c.groups = {g};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  auto* bc =
+      static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+  for (std::size_t i = 0; i < sim.el.size(); ++i)
+    sim.el.orientation[i] = Quat(Eigen::AngleAxisd(1e-3, Vec3(0.3, 1, 0.2).normalized()));
+  sim.compute_forces();
+  for (int k = 0; k < 3; ++k) sim.advance();
+  double tmax = 0.0;
+  for (Index i : bc->find("slide")->members) {
+    tmax = std::max(tmax, sim.el.torque[static_cast<std::size_t>(i)].norm());
+    CHECK(sim.el.angular_velocity[static_cast<std::size_t>(i)] == Vec3::Zero());
+  }
+  CHECK(tmax > 0.0);
+}
+
+TEST_CASE("boundary: fix_rotation alone holds the rotation of a group", "[boundary]") {
+  // Guards against: fix_rotation ignored. A face group holding rotations only, on a lattice whose
+  // other elements are turned (torques on the group): its orientations do not change.
+  RunConfig c = test::basic_config();
+  GroupSpec g = test::face_group("norot", 0, -1, 1.2e-6, {false, false, false});
+  g.fix_rotation = {true, true, true};
+  c.groups = {g};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  auto* bc =
+      static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+  const auto& members = bc->find("norot")->members;
+  for (std::size_t i = 0; i < sim.el.size(); ++i)
+    if (std::find(members.begin(), members.end(), static_cast<Index>(i)) == members.end())
+      sim.el.orientation[i] = Quat(Eigen::AngleAxisd(1e-3, Vec3(0.3, 1, 0.2).normalized()));
+  sim.compute_forces();
+  for (int k = 0; k < 10; ++k) sim.advance();
+  for (Index i : members) {
+    CHECK(sim.el.orientation[static_cast<std::size_t>(i)].angularDistance(Quat::Identity()) == 0.0);
+    CHECK(sim.el.angular_velocity[static_cast<std::size_t>(i)] == Vec3::Zero());
+  }
+}
+
+TEST_CASE("boundary: a held group starts at rest", "[boundary]") {
+  // Guards against: apply_masks leaves the velocity of held components: a kFixAll element is
+  // skipped by the kick, so it keeps a velocity that is reported but never integrated.
+  RunConfig c = test::basic_config();
+  c.groups = {test::face_group("hold", 0, -1, 1.2e-6, {true, true, true})};
+  c.groups[0].fix_rotation = {true, true, true};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  for (auto& v : sim.el.velocity) v = Vec3(0.2, -0.1, 0.05);
+  auto* bc =
+      static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+  sim.compute_forces();
+  sim.advance();
+  for (Index i : bc->find("hold")->members)
+    CHECK(sim.el.velocity[static_cast<std::size_t>(i)] == Vec3::Zero());
+}
+
+TEST_CASE("boundary: a released fixed group is free to move", "[boundary]") {
+  // Guards against: release does not rebuild the masks. Two elements on a stretched beam,
+  // element 0 held by a face group released at step 10: it moves towards element 1 after.
+  const double a = 2e-6;
+  RunConfig c = test::basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-11;
+  c.groups = {test::face_group("hold", 0, -1, 0.6 * a, {true, true, true})};
+  c.groups[0].release_time = 10 * 1e-11 - 1e-13;
+  Simulation sim = test::make_sim(
+      test::list_sample({Vec3::Zero(), Vec3(a, 0, 0)}, {0.5 * a, 0.5 * a}, {{0, 1}}), c);
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  sim.el.position[1].x() += 1e-3 * a;
+  sim.compute_forces();
+  for (int k = 0; k < 9; ++k) sim.advance();
+  CHECK(sim.el.position[0] == sim.position0[0]);
+  for (int k = 0; k < 20; ++k) sim.advance();
+  CHECK(sim.el.position[0].x() > sim.position0[0].x());
+}
+
+TEST_CASE("boundary: a prescribed rotation turns rotated elements in the world frame",
+          "[boundary]") {
+  // Guards against: q <- q0 R instead of R q0: equal only for q0 = identity, as in every existing
+  // case. All elements start turned by q0 (0.5 rad about z, saved with the sample so the
+  // beams are stress-free); the whole sample turns about (1, 1, 0)/sqrt 2.
+  RunConfig c = test::basic_config();
+  GroupSpec g;
+  g.name = "all";
+  g.has_rotation = true;
+  g.rotation_axis = Vec3(1, 1, 0).normalized();
+  g.angular_rate = 2e7;
+  c.groups = {g};
+  Sample s = test::cubic_sample(2, 2e-6);
+  const Quat q0(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
+  s.orientation.assign(s.size(), q0);
+  Simulation sim = test::make_sim(s, c);
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  for (int k = 0; k < 200; ++k) sim.advance();
+  const Quat R(Eigen::AngleAxisd(g.angular_rate * sim.time, g.rotation_axis));
+  REQUIRE(g.angular_rate * sim.time > 0.1);
+  CHECK(sim.el.orientation[0].angularDistance(R * q0) < 1e-9);
+}
+
+TEST_CASE("boundary: an element on two held faces has one support record", "[boundary]") {
+  // Guards against: an element in two face groups recorded twice: its reaction counted twice in the
+  // element stress. Faces x- and y- held; a deformed lattice loads the held elements.
+  RunConfig c = test::basic_config();
+  c.groups = {test::face_group("x0", 0, -1, 1.2e-6, {true, true, true}),
+              test::face_group("y0", 1, -1, 1.2e-6, {true, true, true})};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  sim.record_contact_loads = true;
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  for (std::size_t i = 0; i < sim.el.size(); ++i)
+    sim.el.position[i] += 1e-8 * Vec3(0.3 + 0.1 * static_cast<double>(i % 5), 0.2, -0.1);
+  sim.compute_forces();
+  std::vector<int> count(sim.el.size(), 0);
+  for (const auto& cl : sim.contact_loads) ++count[static_cast<std::size_t>(cl.element)];
+  // Element 0 (x = y = 0) lies on both faces.
+  CHECK(count[0] == 1);
+  for (int n : count) CHECK(n <= 1);
+}
+
+TEST_CASE("boundary: sphere bounds and face slabs are measured from the sphere surfaces",
+          "[boundary]") {
+  // Guards against: lower bound from the centres and face sides swapped: a cube's two faces
+  // select the same number, so only which elements tells them apart.
+  const double a = 2e-6;
+  Simulation sim = test::make_sim(test::cubic_sample(5, a), test::basic_config());
+  const Bounds bb = sphere_bounds(sim.el);
+  CHECK((bb.lower - Vec3::Constant(-0.5 * a)).norm() < 1e-20);
+  CHECK((bb.upper - Vec3::Constant(4.5 * a)).norm() < 1e-20);
+  RegionSpec r;
+  r.kind = RegionKind::face;
+  r.face_axis = 0;
+  r.face_side = -1;
+  r.thickness = 1.2 * a;  // the first layer only (centres 0.5 a inside the face)
+  const auto lower = select_region(sim.el, r);
+  CHECK(lower.size() == 25);
+  for (Index i : lower) CHECK(sim.el.position[static_cast<std::size_t>(i)].x() == 0.0);
+  r.face_side = +1;
+  for (Index i : select_region(sim.el, r))
+    CHECK(sim.el.position[static_cast<std::size_t>(i)].x() == Approx(4 * a));
 }

@@ -4,7 +4,9 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <string>
 
 #include "core/measure/observers.hpp"
 #include "core/model/failure.hpp"
@@ -372,4 +374,262 @@ TEST_CASE("integrator: element loads are the beam records summed in incidence or
     }
   }
   omp_set_num_threads(omp_get_num_procs());
+}
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Torsional angular frequency of element 1 of axial_oscillator: sqrt(GJ / (L0 I)).
+double torsion_omega(const Simulation& sim) {
+  const double rb = sim.beams.ref[0].radius;
+  const double gj = sim.beam_material.shear_modulus * 0.5 * std::numbers::pi * std::pow(rb, 4);
+  return std::sqrt(gj / (sim.beams.ref[0].length0 * sim.el.inertia[1]));
+}
+
+// A stage that makes element 0's velocity NaN at the end of step `at` (a blow-up between
+// two guard checks).
+struct PoisonAt : Stage {
+  std::int64_t at;
+  explicit PoisonAt(std::int64_t s) : at(s) {}
+  std::string name() const override { return "poison"; }
+  void constrain(Simulation& sim) override {
+    if (sim.step == at) sim.el.velocity[0].x() = kNaN;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("integrator: a rotation above 0.02 rad per step takes the exact angle", "[integrator]") {
+  // Guards against: large-angle branch of rotation_quaternion using the full angle as the half.
+  // |w| dt = 0.1 rad per step (> 0.02: the library-function branch), 100 steps: 10 rad.
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-3;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  const Vec3 axis = Vec3(1, 2, -0.5).normalized();
+  sim.el.angular_velocity[0] = 100.0 * axis;
+  for (int k = 0; k < 100; ++k) sim.advance();
+  const Quat expected(Eigen::AngleAxisd(10.0, axis));
+  CHECK(sim.el.orientation[0].angularDistance(expected) < 1e-9);
+}
+
+TEST_CASE("integrator: the stability estimate skips broken beams", "[integrator]") {
+  // Radii r, r, r/2 on a chain 0-1-2; beam 1 (to the light element 2, the smaller
+  // estimate) is broken before the Simulation is built: dt_stable = sqrt(m / k0) of beam 0.
+  const double r = 1e-6;
+  RunConfig c = basic_config();
+  auto s = test::list_sample({Vec3::Zero(), Vec3(2 * r, 0, 0), Vec3(3.5 * r, 0, 0)},
+                             {r, r, 0.5 * r}, {{0, 1}, {1, 2}});
+  State st = assemble(s, c.material, c.beam);
+  st.beams.intact[1] = 0;
+  Simulation sim(std::move(st.elements), std::move(st.beams), c);
+  const double m = sim.el.mass[0];
+  const double k0 = axial_stiffness(sim.beams.ref[0], sim.beam_material);
+  CHECK(sim.dt_stable == Approx(std::sqrt(m / k0)).epsilon(1e-12));
+}
+
+TEST_CASE("integrator: beta damping acts on rotations with the same law", "[integrator][damping]") {
+  // Guards against: the beta term dropped from the angular drift. From a twist psi0 at rest, one
+  // step of x += dt w + beta dt^2/2 a turns the element back by beta (w_t dt)^2 / 2 of psi0
+  // (linear torsion, small angle).
+  for (const double beta : {1.0, 3.0}) {
+    RunConfig c = basic_config();
+    c.integrator.damping = DampingKind::beta;
+    c.integrator.beta = beta;
+    c.integrator.auto_time_step = false;
+    c.integrator.time_step = 1.0;  // replaced below
+    const double wt = torsion_omega(axial_oscillator(c));
+    const double h = 0.05;
+    c.integrator.time_step = h / wt;
+    Simulation sim = axial_oscillator(c);
+    const double psi0 = 1e-4;
+    sim.el.orientation[1] = Quat(Eigen::AngleAxisd(psi0, Vec3::UnitX()));
+    sim.compute_forces();
+    sim.advance();
+    const Quat& q = sim.el.orientation[1];
+    const double psi1 = 2.0 * std::atan2(q.x(), q.w());
+    CHECK((psi0 - psi1) / psi0 == Approx(0.5 * beta * h * h).epsilon(5e-3));
+  }
+}
+
+TEST_CASE("integrator: fixed components stay fixed under beta damping", "[integrator][damping]") {
+  // Guards against: drift does not mask fixed components: with beta != 1 the drift adds
+  // (beta - 1) dt^2/2 F/m even though the kick zeroed the velocity.
+  RunConfig c = basic_config();
+  c.integrator.damping = DampingKind::beta;
+  c.integrator.beta = 3.0;
+  Simulation sim = axial_oscillator(c);
+  sim.fixed[1] = 0x01 | 0x08;  // x translation and x rotation of the loaded element held
+  sim.el.position[1].x() += 1e-4 * sim.beams.ref[0].length0;             // axial force along x
+  sim.el.orientation[1] = Quat(Eigen::AngleAxisd(1e-4, Vec3::UnitX()));  // torque about x
+  const double x0 = sim.el.position[1].x();
+  sim.compute_forces();
+  REQUIRE(std::abs(sim.el.force[1].x()) > 0.0);
+  REQUIRE(std::abs(sim.el.torque[1].x()) > 0.0);
+  for (int k = 0; k < 10; ++k) sim.advance();
+  CHECK(sim.el.position[1].x() == x0);
+  const Quat& q = sim.el.orientation[1];
+  const double psi = 2.0 * std::atan2(q.x(), q.w());
+  CHECK(std::abs(psi - 1e-4) < 1e-9 * 1e-4);
+}
+
+TEST_CASE("integrator: a fixed rotation component keeps a zero angular velocity", "[integrator]") {
+  // Guards against: kick ignores the rotation bits of the mask; the drift still masks dw, so only
+  // the angular velocity shows it. Twisted oscillator, rotation x of element 1 held.
+  RunConfig c = basic_config();
+  Simulation sim = axial_oscillator(c);
+  sim.fixed[1] = 0x08;
+  sim.el.orientation[1] = Quat(Eigen::AngleAxisd(1e-4, Vec3::UnitX()));
+  sim.compute_forces();
+  REQUIRE(std::abs(sim.el.torque[1].x()) > 0.0);
+  for (int k = 0; k < 5; ++k) sim.advance();
+  CHECK(sim.el.angular_velocity[1].x() == 0.0);
+}
+
+TEST_CASE("integrator: guard speed, spin and non-finite loads", "[integrator][guard]") {
+  // Guards against: auto threshold 0.2 sqrt(E/rho), deck max_speed ignored,
+  // a NaN velocity not caught, spin speed without the radius, spin ignored,
+  // state_is_finite ignoring the loads.
+  RunConfig c = basic_config();         // E 100 GPa, rho 2200 kg/m^3
+  c.integrator.auto_time_step = false;  // one element, no beam
+  c.integrator.time_step = 1e-12;
+  {
+    Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+    const double guard = 0.2 * std::sqrt(100e9 / 2200.0);  // 1348.4 m/s
+    CHECK(sim.guard_speed() == Approx(guard).epsilon(1e-12));
+    sim.el.velocity[0] = Vec3(0.9 * guard, 0, 0);
+    CHECK_NOTHROW(sim.check_stability());
+    sim.el.velocity[0] = Vec3(1.1 * guard, 0, 0);
+    CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("runaway"));
+    // Spin: omega r = 1 m/s is harmless (omega = 1e6 rad/s is not a speed)...
+    sim.el.velocity[0].setZero();
+    sim.el.angular_velocity[0] = Vec3(0, 0, 1e6);
+    CHECK_NOTHROW(sim.check_stability());
+    // ...omega r = 2 x guard is a runaway.
+    sim.el.angular_velocity[0] = Vec3(0, 0, 2.0 * guard / 1e-6);
+    CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("runaway"));
+    sim.el.angular_velocity[0].setZero();
+    sim.el.velocity[0] = Vec3(kNaN, 0, 0);
+    CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("non-finite"));
+    sim.el.velocity[0].setZero();
+    CHECK(sim.state_is_finite());
+    sim.el.force[0] = Vec3(0, kNaN, 0);
+    CHECK_FALSE(sim.state_is_finite());
+    sim.el.force[0].setZero();
+    sim.el.torque[0] = Vec3(0, 0, std::numeric_limits<double>::infinity());
+    CHECK_FALSE(sim.state_is_finite());
+  }
+  {
+    c.integrator.max_speed = 5.0;  // m/s
+    Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+    CHECK(sim.guard_speed() == 5.0);
+    sim.el.velocity[0] = Vec3(0, 6.0, 0);
+    CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("runaway"));
+  }
+}
+
+TEST_CASE("integrator: the guard runs before every output and at the end of the run",
+          "[integrator][guard]") {
+  // Guards against: no guard before an output and no final guard check. Element 0 turns
+  // NaN at the end of step 5; the regular guard interval (1000) is never reached in 20 steps.
+  RunConfig c = basic_config();
+  c.integrator.guard_interval = 1000;
+  c.stop.max_steps = 20;
+  for (const std::int64_t curve_every : {1, 1000}) {
+    c.output.curve_every = curve_every;
+    Simulation sim = make_sim(test::cubic_sample(2, 2e-6), c);
+    sim.add_stage(std::make_unique<PoisonAt>(5));
+    int rows = 0, bad_rows = 0;
+    sim.on_output = [&](const Simulation& s) {
+      ++rows;
+      if (!s.state_is_finite()) ++bad_rows;
+    };
+    std::int64_t stopped_at = -1;
+    try {
+      sim.run();
+    } catch (const NumericalError&) {
+      stopped_at = sim.step;
+    }
+    INFO("curve_every " << curve_every << ", rows " << rows);
+    CHECK(bad_rows == 0);
+    // curve_every 1: the guard before step 5's row stops the run there; otherwise the final
+    // check after step 20.
+    CHECK(stopped_at == (curve_every == 1 ? 5 : 20));
+  }
+}
+
+TEST_CASE("integrator: element density is the material density over the volume fraction",
+          "[integrator][sample]") {
+  // Volume fraction 0.5: mass = 2 rho 4/3 pi r^3, inertia 0.4 m r^2.
+  RunConfig c = basic_config();
+  Sample s = test::list_sample({Vec3::Zero()}, {1e-6}, {});
+  s.report.volume_fraction = 0.5;
+  State st = assemble(s, c.material, c.beam);
+  const double m = 2.0 * 2200.0 * 4.0 / 3.0 * std::numbers::pi * 1e-18;
+  CHECK(st.elements.mass[0] == Approx(m).epsilon(1e-12));
+  CHECK(st.elements.inertia[0] == Approx(0.4 * m * 1e-12).epsilon(1e-12));
+}
+
+TEST_CASE("integrator: beam reference directions are in each end's own frame",
+          "[integrator][beam]") {
+  // Guards against: dir2 / perp2 from the first element's frame; equal when both ends have
+  // the same orientation, as in every generated sample.
+  Elements el;
+  el.resize(2);
+  el.position[1] = Vec3(2e-6, 0, 0);
+  el.radius = {1e-6, 1e-6};
+  el.orientation[1] = Quat(Eigen::AngleAxisd(0.7, Vec3(0, 1, 1).normalized()));
+  const BeamRef r = make_beam_ref(el, 0, 1, 0.5);
+  const Mat3 Rb = el.orientation[1].toRotationMatrix();
+  CHECK((Rb * r.dir2 - Vec3::UnitX()).norm() < 1e-14);
+  CHECK((r.dir1 - Vec3::UnitX()).norm() < 1e-14);
+  CHECK((Rb * r.perp2 - r.perp1).norm() < 1e-14);
+  CHECK(std::abs(r.perp1.dot(Vec3::UnitX())) < 1e-14);
+}
+
+TEST_CASE("integrator: assemble keeps a sample's saved orientations", "[integrator][sample]") {
+  // Guards against: saved orientations dropped.
+  RunConfig c = basic_config();
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(2e-6, 0, 0)}, {1e-6, 1e-6}, {{0, 1}});
+  const Quat q(Eigen::AngleAxisd(0.4, Vec3(1, -1, 2).normalized()));
+  s.orientation = {q, q};
+  const State st = assemble(s, c.material, c.beam);
+  CHECK(st.elements.orientation[1].angularDistance(q) < 1e-15);
+}
+
+TEST_CASE("integrator: the loads after a step are those of the prescribed positions",
+          "[integrator]") {
+  // Guards against: forces evaluated before the stages prescribe the kinematics. A face pulled
+  // at 0.5 m/s: after each step the stored loads equal a fresh evaluation on the same state.
+  RunConfig c = basic_config();
+  GroupSpec pull = test::face_group("pull", 0, +1, 1.2e-6, {false, false, false});
+  pull.has_velocity = true;
+  pull.velocity = Vec3(0.5, 0, 0);
+  c.groups = {pull};
+  Simulation sim = make_sim(test::cubic_sample(3, 2e-6), c);
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  sim.compute_forces();
+  for (int k = 0; k < 5; ++k) sim.advance();
+  const std::vector<Vec3> f = sim.el.force;
+  sim.compute_forces();
+  bool same = true;
+  for (std::size_t i = 0; i < f.size(); ++i) same = same && f[i] == sim.el.force[i];
+  CHECK(same);
+}
+
+TEST_CASE("integrator: run() starts from the loads of the initial state", "[integrator]") {
+  // Guards against: no force evaluation before the first half kick. One step of run() equals
+  // compute_forces() + advance() on a stretched oscillator.
+  RunConfig c = basic_config();
+  c.stop.max_steps = 1;
+  Simulation a = axial_oscillator(c), b = axial_oscillator(c);
+  a.el.position[1].x() += 1e-4 * a.beams.ref[0].length0;
+  b.el.position[1].x() = a.el.position[1].x();
+  a.compute_forces();
+  a.advance();
+  b.run();
+  CHECK(b.step == 1);
+  CHECK(b.el.position[1] == a.el.position[1]);
+  CHECK(b.el.velocity[1] == a.el.velocity[1]);
 }

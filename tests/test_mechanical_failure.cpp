@@ -219,3 +219,199 @@ TEST_CASE(
   CHECK(torsion.modulus == Approx(shear).epsilon(0.07));
   CHECK(torsion.modulus < shear);
 }
+
+namespace {
+
+// nx x 3 x 3 simple cubic lattice along x, spacing a, centred on the x axis (y, z in
+// {-a, 0, a}); the nominal cylinder radius is 1.5 a.
+Sample rod(int nx, double a) {
+  Sample s;
+  auto idx = [](int i, int j, int k) { return static_cast<Index>((i * 3 + j) * 3 + k); };
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        s.position.emplace_back(a * i, a * (j - 1), a * (k - 1));
+        s.radius.push_back(0.5 * a);
+      }
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        if (i + 1 < nx) s.bonds.push_back({idx(i, j, k), idx(i + 1, j, k)});
+        if (j + 1 < 3) s.bonds.push_back({idx(i, j, k), idx(i, j + 1, k)});
+        if (k + 1 < 3) s.bonds.push_back({idx(i, j, k), idx(i, j, k + 1)});
+      }
+  s.report.volume_fraction = 1.0;
+  return s;
+}
+
+constexpr double kRodA = 2e-6;
+constexpr double kRodR = 1.5 * kRodA;
+
+TestSpec rod_spec(TestKind kind, LoadingMethod method) {
+  TestSpec t;
+  t.kind = kind;
+  t.method = method;
+  t.grip_thickness = 0.6 * kRodA;  // one layer of element centres at each end
+  t.strain_rate = 1e4;
+  t.check_interval = 1;
+  return t;
+}
+
+void set_grip_forces(Simulation& sim, const MechanicalTestStage& t, double left_fx,
+                     double right_fx) {
+  for (auto& f : sim.el.force) f.setZero();
+  for (auto& q : sim.el.torque) q.setZero();
+  for (Index i : t.left())
+    sim.el.force[static_cast<std::size_t>(i)].x() = left_fx / t.left().size();
+  for (Index i : t.right())
+    sim.el.force[static_cast<std::size_t>(i)].x() = right_fx / t.right().size();
+}
+
+}  // namespace
+
+TEST_CASE(
+    "mechanical: tensile record: mean grip load, half imbalance, F / (pi R^2), lateral strain",
+    "[mechanical]") {
+  // Guards against: load from the right grip only, imbalance without the 1/2, lateral
+  // strain over R instead of each element's rho0, tensile grips held laterally.
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  MechanicalTestStage t(sim, rod_spec(TestKind::tensile, LoadingMethod::loading), kRodR);
+  for (Index i : t.left()) CHECK(sim.fixed[static_cast<std::size_t>(i)] == 0x01);
+  for (Index i : t.right()) CHECK(sim.fixed[static_cast<std::size_t>(i)] == 0x01);
+  // The sample pulls the left grip by +3 N and the right one by -1 N: loads 3 and 1.
+  set_grip_forces(sim, t, 3.0, -1.0);
+  for (auto& p : sim.el.position) {  // lateral expansion by 1e-3
+    p.y() *= 1.001;
+    p.z() *= 1.001;
+  }
+  t.after_forces(sim);
+  REQUIRE_FALSE(t.records().empty());
+  const TestRecord& r = t.records().back();
+  CHECK(r.load == Approx(2.0).epsilon(1e-12));
+  CHECK(r.imbalance == Approx(1.0).epsilon(1e-12));
+  CHECK(r.stress == Approx(2.0 / (std::numbers::pi * kRodR * kRodR)).epsilon(1e-12));
+  CHECK(r.lateral_strain == Approx(1e-3).epsilon(1e-9));
+}
+
+TEST_CASE("mechanical: bending record: grip moments about the grip centroid, with beam torques",
+          "[mechanical]") {
+  // Guards against: beam torques left out of the grip moment and moment about the origin
+  // instead of the grip centroid. Right grip: torques -1 N m about z and a uniform +y force
+  // (no moment about its centroid); left grip: +1 N m. Load 1 N m, stress M R / (pi R^4 / 4).
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  MechanicalTestStage t(sim, rod_spec(TestKind::bending, LoadingMethod::loading), kRodR);
+  set_grip_forces(sim, t, 0.0, 0.0);
+  const auto nr = static_cast<double>(t.right().size());
+  const auto nl = static_cast<double>(t.left().size());
+  for (Index i : t.right()) {
+    sim.el.torque[static_cast<std::size_t>(i)].z() = -1.0 / nr;
+    sim.el.force[static_cast<std::size_t>(i)].y() = 0.5 / nr;
+  }
+  for (Index i : t.left()) {
+    sim.el.torque[static_cast<std::size_t>(i)].z() = 1.0 / nl;
+    sim.el.force[static_cast<std::size_t>(i)].y() = -0.5 / nl;
+  }
+  t.after_forces(sim);
+  REQUIRE_FALSE(t.records().empty());
+  const TestRecord& r = t.records().back();
+  CHECK(r.load == Approx(1.0).epsilon(1e-9));
+  CHECK(r.imbalance == Approx(0.0).margin(1e-9));
+  CHECK(r.stress == Approx(kRodR / (0.25 * std::numbers::pi * std::pow(kRodR, 4))).epsilon(1e-9));
+}
+
+TEST_CASE("mechanical: bending grips move axially under Cundall-damped force", "[mechanical]") {
+  // Guards against: grip damping sign. Net axial force F on the right grip (mass M), local
+  // damping alpha: v1 = dt F/M (no damping from rest), v2 = v1 + dt F (1 - alpha)/M; after two
+  // prescribe calls the grip is shifted by dt (v1 + v2) = dt^2 F/M (3 - alpha).
+  RunConfig c = test::basic_config();
+  c.integrator.damping = DampingKind::local;
+  c.integrator.alpha = 0.5;
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  MechanicalTestStage t(sim, rod_spec(TestKind::bending, LoadingMethod::loading), kRodR);
+  double mass = 0.0;
+  for (Index i : t.right()) mass += sim.el.mass[static_cast<std::size_t>(i)];
+  const double F = 1e-3;
+  sim.time = 0.0;  // lambda = 0: no grip rotation
+  for (int k = 0; k < 2; ++k) {
+    set_grip_forces(sim, t, 0.0, F);
+    t.after_forces(sim);
+    t.prescribe(sim);
+  }
+  const auto i = static_cast<std::size_t>(t.right().front());
+  const double shift = sim.el.position[i].x() - sim.position0[i].x();
+  CHECK(shift == Approx(sim.dt * sim.dt * F / mass * (3.0 - 0.5)).epsilon(1e-9));
+}
+
+TEST_CASE("mechanical: a stress drop ends a test only once a beam has broken", "[mechanical]") {
+  // Guards against: failure declared on a drop without a crack.
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  MechanicalTestStage t(sim, rod_spec(TestKind::tensile, LoadingMethod::loading), kRodR);
+  std::string reason;
+  set_grip_forces(sim, t, 10.0, -10.0);
+  t.after_forces(sim);
+  set_grip_forces(sim, t, 1.0, -1.0);  // 10 % of the peak, no beam broken
+  t.after_forces(sim);
+  CHECK_FALSE(t.wants_stop(sim, reason));
+  sim.beams.intact[0] = 0;
+  t.after_forces(sim);
+  CHECK(t.wants_stop(sim, reason));
+  CHECK(reason == "test_failure");
+}
+
+TEST_CASE("mechanical: a loading test stops at exactly max_strain", "[mechanical]") {
+  // Guards against: strict lambda > max_strain: lambda = rate t equal to max_strain ends the test.
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::loading);
+  const double t_end = 3e-9;
+  spec.max_strain = spec.strain_rate * t_end;
+  MechanicalTestStage t(sim, spec, kRodR);
+  sim.time = t_end;
+  t.prescribe(sim);
+  set_grip_forces(sim, t, 0.0, 0.0);
+  t.after_forces(sim);
+  std::string reason;
+  CHECK(t.wants_stop(sim, reason));
+  CHECK(reason == "test_max_strain");
+}
+
+TEST_CASE("mechanical: relaxation waits for balanced grips and makes the asked increments",
+          "[mechanical]") {
+  // Guards against: equilibrium without the imbalance check and one increment too many.
+  RunConfig c = test::basic_config();
+  {
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::relaxation);
+    MechanicalTestStage t(sim, spec, kRodR);
+    sim.step = 1;
+    set_grip_forces(sim, t, 3.0, -1.0);  // load 2, imbalance 1
+    t.after_forces(sim);
+    sim.step = 2;
+    t.after_forces(sim);  // load settled, grips not balanced
+    CHECK(t.records().empty());
+    set_grip_forces(sim, t, 2.0, -2.0);
+    sim.step = 3;
+    t.after_forces(sim);  // balanced, same load
+    CHECK(t.records().size() == 1);
+  }
+  {
+    c.integrator.damping = DampingKind::local;
+    c.integrator.alpha = 0.7;
+    c.stop.max_steps = 100000;
+    TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::relaxation);
+    spec.increments = 2;
+    spec.check_interval = 10;
+    spec.max_relax_steps = 40;
+    c.test = spec;
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    auto* t = static_cast<MechanicalTestStage*>(
+        sim.add_stage(std::make_unique<MechanicalTestStage>(sim, spec, kRodR)));
+    const RunResult res = sim.run();
+    CHECK(res.stop_reason == "test_increments");
+    CHECK(t->records().size() == 2);
+    CHECK(t->records().back().strain == Approx(2 * spec.increment).epsilon(1e-12));
+  }
+}
