@@ -1,12 +1,14 @@
 // Analytic single-beam tests of the cohesive Euler–Bernoulli beam law (DESIGN.md 3.2),
 // for random orientations of the pair and of the element frames.
+#include <algorithm>
 #include <catch2/catch.hpp>
-
+#include <cmath>
 #include <cstdint>
 #include <random>
 
 #include "core/model/beam_batch.hpp"
 #include "core/model/beam_law.hpp"
+#include "core/model/rankine_criterion.hpp"
 #include "core/state/state.hpp"
 
 using namespace granosim;
@@ -291,4 +293,189 @@ TEST_CASE("state: huge-page vectors hold, align and copy like std::vector", "[st
   double sum = 0.0;
   for (const double x : big) sum += x;
   CHECK(sum == 1.5 * static_cast<double>(big.size()));
+}
+
+namespace {
+
+// One beam of length kL along x between identity frames, beam radius kR (ratio 1).
+struct AxisBeam {
+  Elements el;
+  BeamRef ref;
+  BeamMaterial mat = BeamMaterial::from(kE, kNu);
+  Section sec = Section::of(0.0);
+  double L0 = kL;
+  AxisBeam() {
+    el.resize(2);
+    el.position[1] = Vec3(kL, 0, 0);
+    el.radius = {kR, kR};
+    ref = make_beam_ref(el, 0, 1, 1.0);
+    sec = Section::of(ref.radius);
+  }
+  double EI() const { return kE * sec.inertia; }
+  double EA() const { return kE * sec.area; }
+  double GJ() const { return mat.shear_modulus * sec.polar; }
+  BeamLoads loads(const Vec3& x2, const Quat& q1, const Quat& q2) const {
+    return beam_loads({el.position[0], q1.toRotationMatrix()}, {x2, q2.toRotationMatrix()}, ref,
+                      mat);
+  }
+};
+
+// A full vector block: 8 parallel beams of length kL along x, radius ratio 0.5, identity
+// frames at formation. evaluate() turns every first end by q1 and second end by q2 and runs
+// the batch on that state.
+struct XBlock {
+  static constexpr std::size_t m = 8;
+  Elements el;
+  Beams bm;
+  BeamMaterial mat = BeamMaterial::from(kE, kNu);
+  XBlock() {
+    el.resize(2 * m);
+    bm.resize(m);
+    for (std::size_t b = 0; b < m; ++b) {
+      el.position[2 * b] = Vec3(0, 1e-5 * static_cast<double>(b), 0);
+      el.position[2 * b + 1] = el.position[2 * b] + Vec3(kL, 0, 0);
+      el.radius[2 * b] = el.radius[2 * b + 1] = kR;
+    }
+    for (std::size_t b = 0; b < m; ++b) {
+      bm.first[b] = static_cast<Index>(2 * b);
+      bm.second[b] = static_cast<Index>(2 * b + 1);
+      bm.ref[b] = make_beam_ref(el, bm.first[b], bm.second[b], 0.5);
+    }
+  }
+  void evaluate(const Quat& q1, const Quat& q2) {
+    const BeamBatch batch(bm, el.orientation, mat);
+    for (std::size_t b = 0; b < m; ++b) {
+      el.orientation[2 * b] = q1;
+      el.orientation[2 * b + 1] = q2;
+    }
+    HugeVector<ElementPose> pose(el.size());
+    batch.poses(el, pose);
+    batch.evaluate_blocks(0, batch.block_count(), pose, bm, mat);
+  }
+};
+
+}  // namespace
+
+// Only end 2 rotated by θ about z (chord unchanged): θ1 = 0, θ2 = θ ẑ, so M1 = (2EI/L0) θ ẑ
+// and M2 = (4EI/L0) θ ẑ, unequal (the clamped offset has |M1| = |M2|), so M1 and M2 cannot
+// be exchanged unnoticed.
+TEST_CASE("beam: one rotated end gives M1 = 2EI theta / L0, M2 = 4EI theta / L0", "[beam]") {
+  const AxisBeam b;
+  const double th = 1e-4;
+  const BeamLoads L =
+      b.loads(b.el.position[1], Quat::Identity(), Quat(Eigen::AngleAxisd(th, Vec3::UnitZ())));
+  const Vec3 M1 = 2.0 * b.EI() * th / b.L0 * Vec3::UnitZ();
+  const Vec3 M2 = 4.0 * b.EI() * th / b.L0 * Vec3::UnitZ();
+  CHECK((L.moment1 - M1).norm() <= 1e-9 * M1.norm());
+  CHECK((L.moment2 - M2).norm() <= 1e-9 * M2.norm());
+  CHECK((L.torque1 + M1).norm() <= 1e-9 * M1.norm());
+  CHECK((L.torque2 + M2).norm() <= 1e-9 * M2.norm());
+}
+
+// The bending energy with its θ1·θ2 coupling term and the torsion energy GJψ²/(2L0).
+TEST_CASE("beam: beam energy of clamped offset and of pure twist in closed form", "[beam]") {
+  const AxisBeam b;
+  // Clamped ends, end 2 offset by δ along y: θ1 = θ2 = −atan(δ/L0) ẑ,
+  // U = ½EA L0 ε² + (2EI/L0)·3θ² = ½EA L0 ε² + 6EIθ²/L0.
+  const double delta = 1e-6 * b.L0;
+  const BeamLoads L = b.loads(Vec3(b.L0, delta, 0), Quat::Identity(), Quat::Identity());
+  const double th = std::atan2(delta, b.L0);
+  const double eps = (std::hypot(b.L0, delta) - b.L0) / b.L0;
+  const double U = 0.5 * b.EA() * b.L0 * eps * eps + 6.0 * b.EI() * th * th / b.L0;
+  CHECK(L.energy == Approx(U).epsilon(1e-9));
+  // Pure twist ψ about the axis: U = GJψ²/(2L0).
+  const double psi = 1e-4;
+  const BeamLoads T =
+      b.loads(b.el.position[1], Quat::Identity(), Quat(Eigen::AngleAxisd(psi, Vec3::UnitX())));
+  CHECK(T.energy == Approx(0.5 * b.GJ() * psi * psi / b.L0).epsilon(1e-9));
+  // One rotated end: U = (2EI/L0) θ².
+  const BeamLoads R =
+      b.loads(b.el.position[1], Quat::Identity(), Quat(Eigen::AngleAxisd(psi, Vec3::UnitZ())));
+  CHECK(R.energy == Approx(2.0 * b.EI() * psi * psi / b.L0).epsilon(1e-9));
+}
+
+// The rotation of an end pointing exactly backwards is defined as zero (no NaN).
+TEST_CASE("beam: end rotation of an antiparallel end is zero, not NaN", "[beam]") {
+  const Vec3 r = end_rotation(Vec3::UnitX(), -Vec3::UnitX());
+  CHECK(r.allFinite());
+  CHECK(r.norm() == 0.0);
+}
+
+// A lane whose twist leaves the series range (0.01 rad) with both bending angles inside it
+// goes to beam_loads() as well. A full block of 8 beams along x, each second
+// end twisted by ψ = 0.5 rad only: Mt = GJ atan(tan ψ)/L0 = GJψ/L0 exactly.
+TEST_CASE("beam: batch lanes with a large twist and no bending match GJ psi / L0", "[beam]") {
+  const double psi = 0.5;
+  XBlock x;
+  x.evaluate(Quat::Identity(), Quat(Eigen::AngleAxisd(psi, Vec3::UnitX())));
+  const Beams& bm = x.bm;
+  const BeamMaterial& mat = x.mat;
+  const std::size_t m = bm.size();
+  const Section sec = Section::of(bm.ref[0].radius);
+  const double Mt = mat.shear_modulus * sec.polar * psi / kL;
+  for (std::size_t b = 0; b < m; ++b) {
+    INFO("beam " << b);
+    CHECK((bm.load[b].torque1 - Mt * Vec3::UnitX()).norm() <= 1e-9 * Mt);
+    CHECK((bm.load[b].torque2 + Mt * Vec3::UnitX()).norm() <= 1e-9 * Mt);
+  }
+}
+
+// A batch formed with one Poisson ratio refuses to evaluate with another (its GJ was formed with
+// the first).
+TEST_CASE("beam: the beam batch refuses a material with another shear modulus", "[beam]") {
+  const AxisBeam b;
+  Beams bm;
+  bm.resize(1);
+  bm.first[0] = 0;
+  bm.second[0] = 1;
+  bm.ref[0] = b.ref;
+  const BeamBatch batch(bm, b.el.orientation, BeamMaterial::from(kE, kNu));
+  HugeVector<ElementPose> pose(2);
+  batch.poses(b.el, pose);
+  CHECK_THROWS(
+      batch.evaluate_blocks(0, batch.block_count(), pose, bm, BeamMaterial::from(100e9, 0.3)));
+  CHECK_NOTHROW(
+      batch.evaluate_blocks(0, batch.block_count(), pose, bm, BeamMaterial::from(kE, kNu)));
+}
+
+// The batch is documented to agree with beam_loads() to round-off for every angle; beyond
+// 0.01 rad it must hand the lane to beam_loads() (atan2). With identity frames the
+// reference's operations are the lane's own, so agreement is to 1e-13; the truncated
+// series at 0.08 rad is off by ~(0.08)¹⁰/11 ≈ 1e-12 relative.
+TEST_CASE("beam: batch lanes bent by 0.08 rad agree with beam_loads to 1e-13", "[beam]") {
+  // End 1 bent by 0.08 rad about z (t0 = z: no twist); end 2 and the twist stay in the
+  // series range, so only end 1's angle decides whether the lane goes to beam_loads().
+  XBlock x;
+  x.evaluate(Quat(Eigen::AngleAxisd(0.08, Vec3::UnitZ())), Quat::Identity());
+  const Elements& el = x.el;
+  const Beams& bm = x.bm;
+  const BeamMaterial& mat = x.mat;
+  const std::size_t m = bm.size();
+  for (std::size_t b = 0; b < m; ++b) {
+    const auto i = static_cast<std::size_t>(bm.first[b]),
+               j = static_cast<std::size_t>(bm.second[b]);
+    const BeamLoads L =
+        beam_loads({el.position[i], el.orientation[i].toRotationMatrix()},
+                   {el.position[j], el.orientation[j].toRotationMatrix()}, bm.ref[b], mat);
+    INFO("beam " << b);
+    CHECK((bm.load[b].torque2 - L.torque2).norm() <= 1e-13 * L.torque2.norm());
+    CHECK((bm.load[b].force1 - L.force1).norm() <= 1e-13 * L.force1.norm());
+  }
+}
+
+// internal_loads() returns the beam law's own internal loads, signs included (the Rankine
+// stress only sees |M1| and |M2|).
+TEST_CASE("beam: internal_loads recovers N, M1, M2 and Mt of the beam law", "[beam]") {
+  const AxisBeam b;
+  const Quat q2 =
+      Quat(Eigen::AngleAxisd(2e-4, Vec3::UnitZ())) * Quat(Eigen::AngleAxisd(3e-4, Vec3::UnitX()));
+  const BeamLoads L =
+      b.loads(Vec3(b.L0 * (1 + 1e-4), 1e-10, 0), Quat(Eigen::AngleAxisd(1e-4, Vec3::UnitY())), q2);
+  const Vec3 d = Vec3(b.L0 * (1 + 1e-4), 1e-10, 0);
+  const BeamInternalLoads il = internal_loads(d.normalized(), L.force1, L.torque1, L.torque2);
+  const double ms = std::max(L.moment1.norm(), L.moment2.norm());
+  CHECK(il.axial == Approx(L.axial).epsilon(1e-9));
+  CHECK(il.twist == Approx(L.twist_moment).epsilon(1e-9));
+  CHECK((il.moment1 - L.moment1).norm() <= 1e-9 * ms);
+  CHECK((il.moment2 - L.moment2).norm() <= 1e-9 * ms);
 }

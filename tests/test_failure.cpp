@@ -907,3 +907,196 @@ TEST_CASE("failure: hydrostatic stage cost", "[.failure-bench]") {
   }
   omp_set_num_threads(omp_get_num_procs());
 }
+
+namespace {
+
+RunConfig rankine_config(double threshold) {
+  RunConfig c = basic_config();
+  c.failure.criterion = CriterionKind::rankine;
+  c.failure.rankine_threshold = threshold;
+  return c;
+}
+
+// pair_sample(a, 0.6) under c with element 1 pulled to a (1 + eps) along x and turned by
+// `twist` about x, the elements' ids set to `ids` if given, and the loads of that state
+// evaluated (the failure stage has run on it).
+Simulation loaded_pair(const RunConfig& c, double a, double eps, double twist = 0.0,
+                       std::vector<std::int64_t> ids = {}) {
+  Simulation sim = failure_sim(pair_sample(a, 0.6), c);
+  if (!ids.empty()) sim.el.id = std::move(ids);
+  sim.el.position[1].x() = a * (1.0 + eps);
+  if (twist != 0.0) sim.el.orientation[1] = Quat(Eigen::AngleAxisd(twist, Vec3::UnitX()));
+  sim.compute_forces();
+  return sim;
+}
+
+}  // namespace
+
+// Exact ties go to the first of axial, bending, torsion (rankine_criterion.hpp). r = 1: A = π, I =
+// π/4, J = π/2, so N = π, |M| = π/4, Mt = π/2 give exactly 1 for each term.
+TEST_CASE("failure: Rankine mode ties go to the first of axial, bending, torsion", "[failure]") {
+  const Vec3 M(0, kPi / 4, 0);
+  const BeamInternalLoads ab{kPi, M, Vec3::Zero(), 0.0};
+  CHECK(rankine_stress(ab, 1.0).mode == BreakMode::axial);
+  const BeamInternalLoads bt{0.0, M, Vec3::Zero(), kPi / 2};
+  CHECK(rankine_stress(bt, 1.0).mode == BreakMode::bending);
+  const BeamInternalLoads at{kPi, Vec3::Zero(), Vec3::Zero(), kPi / 2};
+  CHECK(rankine_stress(at, 1.0).mode == BreakMode::axial);
+  // Torsion is compared with the largest so far: axial 1 < torsion 2 < bending 3 is bending.
+  const BeamInternalLoads atb{kPi, 3.0 * M, Vec3::Zero(), kPi};
+  CHECK(rankine_stress(atb, 1.0).mode == BreakMode::bending);
+}
+
+// σ_eq ≥ σ_f breaks: the threshold itself breaks, the next double above does not.
+TEST_CASE("failure: the Rankine threshold itself breaks, the next double above does not",
+          "[failure]") {
+  const double a = 2e-6;
+  auto stretched = [&](double thr) { return loaded_pair(rankine_config(thr), a, 1e-3); };
+  const Simulation probe = stretched(1e30);
+  const double s = probe.find_stage<RankineCriterion>()->equivalent_stress()[0];
+  REQUIRE(s > 0.0);
+  const Simulation at = stretched(s);
+  CHECK(at.beams.intact[0] == 0);
+  const Simulation above = stretched(std::nextafter(s, std::numeric_limits<double>::infinity()));
+  CHECK(above.beams.intact[0] == 1);
+}
+
+// A broken beam's stress is 0 on later evaluations and it is not broken again when another
+// beam breaks later; the first break step and time are those of the earliest event.
+// Chain 0–1–2 along x; beam 0 stretched beyond the threshold first, beam 1 later.
+TEST_CASE("failure: Rankine stage after a break: zero stress, and a later break elsewhere",
+          "[failure]") {
+  const double a = 2e-6;
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0), Vec3(2 * a, 0, 0)},
+                               {0.5 * a, 0.5 * a, 0.5 * a}, {{0, 1}, {1, 2}});
+  // σ_eq of a beam stretched by ε is Eε (pure tension): threshold at E · 1e-3.
+  RunConfig c = rankine_config(0.5 * basic_config().beam.young_modulus * 2e-3);
+  Simulation sim = failure_sim(s, c);
+  auto* st = sim.find_stage<RankineCriterion>();
+  sim.el.position[1].x() = a * (1.0 + 2e-3);  // beam 0 at 2e-3, beam 1 compressed
+  sim.el.position[2].x() = sim.el.position[1].x() + a;
+  sim.compute_forces();
+  REQUIRE(sim.beams.intact == std::vector<std::uint8_t>{0, 1});
+  sim.step = 1;
+  sim.time = 1e-9;
+  sim.el.position[2].x() = sim.el.position[1].x() + a * (1.0 + 2e-3);  // beam 1 now too
+  REQUIRE_NOTHROW(sim.compute_forces());
+  CHECK(st->equivalent_stress()[0] == 0.0);
+  CHECK(sim.beams.intact == std::vector<std::uint8_t>{0, 0});
+  CHECK(st->log().broken.size() == 2);
+  CHECK(st->log().broken[1].beam == 1);
+  // The first break is the earlier one.
+  CHECK(st->log().first_break_step() == 0);
+  CHECK(st->log().first_break_time() == 0.0);
+}
+
+// Eq. 2's symmetrisation: a pair offset across the beam carries
+// a transverse force, so d ⊗ f is not symmetric. σ = sym(d ⊗ f)/(2Ω) for both elements:
+// σ_xy = σ_yx = (d_x f_y + d_y f_x)/(4Ω).
+TEST_CASE("failure: element stress is symmetric under a transverse beam load", "[failure]") {
+  const double a = 2e-6;
+  Simulation sim = failure_sim(pair_sample(a, 0.6), hydro_config(1e30));
+  sim.el.position[1] = Vec3(a, 1e-3 * a, 0);
+  sim.compute_forces();
+  const Vec3 d = sim.el.position[1] - sim.el.position[0];
+  const Vec3 f = sim.beams.load[0].force1;
+  REQUIRE(std::abs(f.y()) > 1e-3 * f.norm());  // a real transverse component
+  for (Index i : {0, 1}) {
+    const Mat3 s = element_stress(sim, i);
+    const double omega = element_volume(sim, i, StressVolume::fraction);
+    const double sxy = (d.x() * f.y() + d.y() * f.x()) / (4.0 * omega);
+    CHECK(s(0, 1) == Approx(sxy).epsilon(1e-12));
+    CHECK(s(1, 0) == Approx(sxy).epsilon(1e-12));
+  }
+}
+
+// With stable ids that are not the array indices, the events carry the ids of beam.first /
+// beam.second.
+TEST_CASE("failure: events carry the stable ids of the beam's first and second element",
+          "[failure]") {
+  const double a = 2e-6;
+  auto stretched = [&](double thr) {
+    return loaded_pair(hydro_config(thr), a, 1e-3, 0.0, {41, 17});
+  };
+  const Simulation probe = stretched(1e30);
+  const Simulation sim = stretched(probe.mean_stress[0]);
+  const auto& log = sim.find_stage<FailureStage>()->log();
+  REQUIRE(log.critical.size() == 2);
+  CHECK(log.critical[0].element_id == 41);
+  CHECK(log.critical[1].element_id == 17);
+  REQUIRE(log.broken.size() == 1);
+  CHECK(log.broken[0].element1_id == 41);
+  CHECK(log.broken[0].element2_id == 17);
+}
+
+// A beam whose load is dominated by torsion breaks with its critical element and is recorded as
+// torsion. Pair along x, r = a/4: the axial stress is Eε, the torsion stress r|Mt|/J = Gψ/4 (the
+// Rankine stage test above), so ε = 1e-6, ψ = 1e-3 give torsion ≈ 100× axial.
+TEST_CASE("failure: a hydrostatic break records the dominant load of a twisted beam", "[failure]") {
+  const double a = 2e-6;
+  auto loaded = [&](double thr) { return loaded_pair(hydro_config(thr), a, 1e-6, 1e-3); };
+  const Simulation probe = loaded(1e30);
+  REQUIRE(probe.mean_stress[0] > 0.0);
+  const Simulation sim = loaded(probe.mean_stress[0]);
+  const auto& log = sim.find_stage<FailureStage>()->log();
+  REQUIRE(log.broken.size() == 1);
+  CHECK(log.broken[0].mode == BreakMode::torsion);
+}
+
+// Right after the stage broke the pair's beam, the loads array still holds its last load (the next
+// force evaluation zeroes it), but the stress of an element is over its intact beams only
+// (failure.hpp).
+TEST_CASE("failure: element stress right after a break counts intact beams only", "[failure]") {
+  const double a = 2e-6;
+  auto stretched = [&](double thr) { return loaded_pair(hydro_config(thr), a, 1e-3); };
+  const Simulation probe = stretched(1e30);
+  const Simulation sim = stretched(probe.mean_stress[0]);
+  REQUIRE(sim.beams.intact[0] == 0);
+  REQUIRE(sim.beams.load[0].force1.norm() > 0.0);  // this step's load, still stored
+  CHECK(element_stress(sim, 0).norm() == 0.0);
+  CHECK(mean_stresses(sim)[0] == 0.0);
+}
+
+// With failure.volume = fraction in the config, mean_stresses(sim, sphere, out) divides by the
+// sphere volume (4/3)π r³.
+TEST_CASE("failure: mean_stresses uses the volume it is given", "[failure]") {
+  const double a = 2e-6, eps = 1e-3;
+  Simulation sim = failure_sim(pair_sample(a, 0.6), hydro_config(1e30));
+  sim.el.position[1].x() = a * (1.0 + eps);
+  sim.compute_forces();
+  std::vector<double> out;
+  mean_stresses(sim, StressVolume::sphere, out);
+  const double r = sim.beams.ref[0].radius;
+  const double EA = sim.config.beam.young_modulus * kPi * r * r;
+  const double sphere = 4.0 / 3.0 * kPi * std::pow(0.5 * a, 3);
+  CHECK(out[0] == Approx(a * (1.0 + eps) * EA * eps / (6.0 * sphere)).epsilon(1e-9));
+}
+
+// Events are in the order they happened, sorted by beam only within a step. Chain 0–1–2–3 (beams
+// b0 = 0–1, b1 = 1–2, b2 = 2–3): step 0 stretches b2 only, so elements 2 and 3 are critical
+// and b1, b2 break; step 1 stretches b0 (by 2ε), so elements 0 and 1 are critical and b0 breaks.
+TEST_CASE("failure: hydrostatic events stay in step order across steps", "[failure]") {
+  const double a = 2e-6, eps = 1e-3;
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0), Vec3(2 * a, 0, 0), Vec3(3 * a, 0, 0)},
+                               {0.5 * a, 0.5 * a, 0.5 * a, 0.5 * a}, {{0, 1}, {1, 2}, {2, 3}});
+  s.report.volume_fraction = 0.6;
+  auto probe_stress = [&]() {
+    Simulation p = failure_sim(s, hydro_config(1e30));
+    p.el.position[3].x() = a * (3.0 + eps);
+    p.compute_forces();
+    return p.mean_stress[3];
+  };
+  Simulation sim = failure_sim(s, hydro_config(probe_stress()));
+  sim.el.position[3].x() = a * (3.0 + eps);
+  sim.compute_forces();
+  REQUIRE(sim.beams.intact == std::vector<std::uint8_t>{1, 0, 0});
+  sim.step = 1;
+  sim.el.position[0].x() = -2.0 * a * eps;  // well above the threshold
+  sim.compute_forces();
+  const auto& log = sim.find_stage<FailureStage>()->log();
+  REQUIRE(log.broken.size() == 3);
+  CHECK(log.broken[0].beam == 1);
+  CHECK(log.broken[1].beam == 2);
+  CHECK(log.broken[2].beam == 0);
+  CHECK(log.broken[2].step == 1);
+}
