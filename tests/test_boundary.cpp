@@ -24,6 +24,16 @@ RegionSpec face(int axis, int side, double thickness) {
   return r;
 }
 
+// A group of every element turning about (1, 1, 0)/sqrt 2 at `rate` rad/s.
+GroupSpec whole_sample_turning(double rate) {
+  GroupSpec g;
+  g.name = "all";
+  g.has_rotation = true;
+  g.rotation_axis = Vec3(1, 1, 0).normalized();
+  g.angular_rate = rate;
+  return g;
+}
+
 }  // namespace
 
 TEST_CASE("boundary: regions select the expected elements", "[boundary]") {
@@ -50,11 +60,7 @@ TEST_CASE("boundary: regions select the expected elements", "[boundary]") {
 TEST_CASE("boundary: a prescribed rigid rotation of the whole sample loads no beam",
           "[boundary]") {
   RunConfig c = test::basic_config();
-  GroupSpec g;
-  g.name = "all";
-  g.has_rotation = true;
-  g.rotation_axis = Vec3(1, 1, 0).normalized();
-  g.angular_rate = 2e6;  // rad/s
+  GroupSpec g = whole_sample_turning(2e6);
   g.has_velocity = true;
   g.velocity = Vec3(0.3, 0, -0.2);
   c.groups = {g};
@@ -234,15 +240,11 @@ TEST_CASE("boundary: a released fixed group is free to move", "[boundary]") {
 
 TEST_CASE("boundary: a prescribed rotation turns rotated elements in the world frame",
           "[boundary]") {
-  // Guards against: q <- q0 R instead of R q0: equal only for q0 = identity, as in every existing
-  // case. All elements start turned by q0 (0.5 rad about z, saved with the sample so the
-  // beams are stress-free); the whole sample turns about (1, 1, 0)/sqrt 2.
+  // The turn is applied in the world frame, q <- R q0 (q0 R differs unless q0 = identity). All
+  // elements start turned by q0 (0.5 rad about z, saved with the sample so the beams are
+  // stress-free); the whole sample turns about (1, 1, 0)/sqrt 2.
   RunConfig c = test::basic_config();
-  GroupSpec g;
-  g.name = "all";
-  g.has_rotation = true;
-  g.rotation_axis = Vec3(1, 1, 0).normalized();
-  g.angular_rate = 2e7;
+  const GroupSpec g = whole_sample_turning(2e7);
   c.groups = {g};
   Sample s = test::cubic_sample(2, 2e-6);
   const Quat q0(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
