@@ -443,23 +443,26 @@ TEST_CASE("beam: the beam batch refuses a material with another shear modulus", 
 // reference's operations are the lane's own, so agreement is to 1e-13; the truncated
 // series at 0.08 rad is off by ~(0.08)¹⁰/11 ≈ 1e-12 relative.
 TEST_CASE("beam: batch lanes bent by 0.08 rad agree with beam_loads to 1e-13", "[beam]") {
-  // End 1 bent by 0.08 rad about z (t0 = z: no twist); end 2 and the twist stay in the
-  // series range, so only end 1's angle decides whether the lane goes to beam_loads().
-  XBlock x;
-  x.evaluate(Quat(Eigen::AngleAxisd(0.08, Vec3::UnitZ())), Quat::Identity());
-  const Elements& el = x.el;
-  const Beams& bm = x.bm;
-  const BeamMaterial& mat = x.mat;
-  const std::size_t m = bm.size();
-  for (std::size_t b = 0; b < m; ++b) {
-    const auto i = static_cast<std::size_t>(bm.first[b]),
-               j = static_cast<std::size_t>(bm.second[b]);
-    const BeamLoads L =
-        beam_loads({el.position[i], el.orientation[i].toRotationMatrix()},
-                   {el.position[j], el.orientation[j].toRotationMatrix()}, bm.ref[b], mat);
-    INFO("beam " << b);
-    CHECK((bm.load[b].torque2 - L.torque2).norm() <= 1e-13 * L.torque2.norm());
-    CHECK((bm.load[b].force1 - L.force1).norm() <= 1e-13 * L.force1.norm());
+  // One end bent by 0.08 rad about z (t0 = z: no twist), first end 1, then end 2; the other
+  // end and the twist stay in the series range, so only the bent end's angle decides whether
+  // the lane goes to beam_loads().
+  const Quat bent(Eigen::AngleAxisd(0.08, Vec3::UnitZ()));
+  for (const int end : {1, 2}) {
+    XBlock x;
+    x.evaluate(end == 1 ? bent : Quat::Identity(), end == 2 ? bent : Quat::Identity());
+    const Elements& el = x.el;
+    const Beams& bm = x.bm;
+    for (std::size_t b = 0; b < bm.size(); ++b) {
+      const auto i = static_cast<std::size_t>(bm.first[b]),
+                 j = static_cast<std::size_t>(bm.second[b]);
+      const BeamLoads L =
+          beam_loads({el.position[i], el.orientation[i].toRotationMatrix()},
+                     {el.position[j], el.orientation[j].toRotationMatrix()}, bm.ref[b], x.mat);
+      INFO("end " << end << " bent, beam " << b);
+      CHECK((bm.load[b].torque1 - L.torque1).norm() <= 1e-13 * L.torque1.norm());
+      CHECK((bm.load[b].torque2 - L.torque2).norm() <= 1e-13 * L.torque2.norm());
+      CHECK((bm.load[b].force1 - L.force1).norm() <= 1e-13 * L.force1.norm());
+    }
   }
 }
 
