@@ -43,6 +43,13 @@ RunConfig hydro_config(double threshold, StressVolume volume = StressVolume::fra
   return c;
 }
 
+RunConfig rankine_config(double threshold) {
+  RunConfig c = basic_config();
+  c.failure.criterion = CriterionKind::rankine;
+  c.failure.rankine_threshold = threshold;
+  return c;
+}
+
 // Two elements of radius a/2 joined along x; sample volume fraction phi.
 Sample pair_sample(double a, double phi) {
   Sample s = test::list_sample({Vec3::Zero(), Vec3(a, 0, 0)}, {0.5 * a, 0.5 * a}, {{0, 1}});
@@ -56,6 +63,19 @@ Simulation failure_sim(const Sample& s, const RunConfig& c) {
   Simulation sim = make_sim(s, c);
   if (!c.groups.empty()) sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
   if (auto f = make_failure_stage(sim)) sim.add_stage(std::move(f));
+  return sim;
+}
+
+// pair_sample(a, 0.6) under c with element 1 pulled to a (1 + eps) along x and turned by
+// `twist` about x, the elements' ids set to `ids` if given, and the loads of that state
+// evaluated (the failure stage has run on it).
+Simulation loaded_pair(const RunConfig& c, double a, double eps, double twist = 0.0,
+                       std::vector<std::int64_t> ids = {}) {
+  Simulation sim = failure_sim(pair_sample(a, 0.6), c);
+  if (!ids.empty()) sim.el.id = std::move(ids);
+  sim.el.position[1].x() = a * (1.0 + eps);
+  if (twist != 0.0) sim.el.orientation[1] = Quat(Eigen::AngleAxisd(twist, Vec3::UnitX()));
+  sim.compute_forces();
   return sim;
 }
 
@@ -326,19 +346,13 @@ TEST_CASE("failure: the indenter's contact force enters the stress of the elemen
 
 TEST_CASE("failure: the threshold itself breaks, the next double above does not", "[failure]") {
   const double a = 2e-6, eps = 1e-3;
-  auto stretched = [&](double threshold) {
-    Simulation sim = failure_sim(pair_sample(a, 0.6), hydro_config(threshold));
-    sim.el.position[1].x() = a * (1.0 + eps);
-    return sim;
-  };
-  Simulation probe = stretched(1e30);
-  probe.compute_forces();
+  auto stretched = [&](double threshold) { return loaded_pair(hydro_config(threshold), a, eps); };
+  const Simulation probe = stretched(1e30);
   const double ms = probe.mean_stress[0];
   REQUIRE(ms > 0.0);
   REQUIRE(probe.mean_stress[1] == ms);
 
   Simulation at = stretched(ms);
-  at.compute_forces();
   CHECK(at.critical_step == std::vector<std::int64_t>{0, 0});
   CHECK(at.beams.intact[0] == 0);
   CHECK(at.broken_step[0] == 0);
@@ -360,8 +374,7 @@ TEST_CASE("failure: the threshold itself breaks, the next double above does not"
   CHECK(at.mean_stress[0] == 0.0);
   CHECK(log.critical.size() == 2);  // critical once
 
-  Simulation above = stretched(std::nextafter(ms, kInfinity));
-  above.compute_forces();
+  const Simulation above = stretched(std::nextafter(ms, kInfinity));
   CHECK(above.critical_step == std::vector<std::int64_t>{-1, -1});
   CHECK(above.beams.intact[0] == 1);
   CHECK(above.find_stage<FailureStage>()->log().broken.empty());
@@ -439,9 +452,7 @@ TEST_CASE(
       }
     }
     {  // rankine
-      RunConfig c = basic_config();
-      c.failure.criterion = CriterionKind::rankine;
-      c.failure.rankine_threshold = 1.0;
+      RunConfig c = rankine_config(1.0);
       c.groups = {held};
       Simulation sim = stretched(c);
       sim.compute_forces();
@@ -586,9 +597,7 @@ TEST_CASE("failure: Rankine stress of combined loads against hand values", "[fai
 
 TEST_CASE("failure: Rankine stage on a beam under tension + bending + torsion", "[failure]") {
   const double a = 2e-6;
-  RunConfig c = basic_config();
-  c.failure.criterion = CriterionKind::rankine;
-  c.failure.rankine_threshold = 1e30;
+  RunConfig c = rankine_config(1e30);
   const double E = c.beam.young_modulus;
   const double G = E / (2.0 * (1.0 + c.beam.poisson_ratio));
   struct Case {
@@ -908,30 +917,6 @@ TEST_CASE("failure: hydrostatic stage cost", "[.failure-bench]") {
   omp_set_num_threads(omp_get_num_procs());
 }
 
-namespace {
-
-RunConfig rankine_config(double threshold) {
-  RunConfig c = basic_config();
-  c.failure.criterion = CriterionKind::rankine;
-  c.failure.rankine_threshold = threshold;
-  return c;
-}
-
-// pair_sample(a, 0.6) under c with element 1 pulled to a (1 + eps) along x and turned by
-// `twist` about x, the elements' ids set to `ids` if given, and the loads of that state
-// evaluated (the failure stage has run on it).
-Simulation loaded_pair(const RunConfig& c, double a, double eps, double twist = 0.0,
-                       std::vector<std::int64_t> ids = {}) {
-  Simulation sim = failure_sim(pair_sample(a, 0.6), c);
-  if (!ids.empty()) sim.el.id = std::move(ids);
-  sim.el.position[1].x() = a * (1.0 + eps);
-  if (twist != 0.0) sim.el.orientation[1] = Quat(Eigen::AngleAxisd(twist, Vec3::UnitX()));
-  sim.compute_forces();
-  return sim;
-}
-
-}  // namespace
-
 // Exact ties go to the first of axial, bending, torsion (rankine_criterion.hpp). r = 1: A = π, I =
 // π/4, J = π/2, so N = π, |M| = π/4, Mt = π/2 give exactly 1 for each term.
 TEST_CASE("failure: Rankine mode ties go to the first of axial, bending, torsion", "[failure]") {
@@ -1061,9 +1046,7 @@ TEST_CASE("failure: element stress right after a break counts intact beams only"
 // sphere volume (4/3)π r³.
 TEST_CASE("failure: mean_stresses uses the volume it is given", "[failure]") {
   const double a = 2e-6, eps = 1e-3;
-  Simulation sim = failure_sim(pair_sample(a, 0.6), hydro_config(1e30));
-  sim.el.position[1].x() = a * (1.0 + eps);
-  sim.compute_forces();
+  const Simulation sim = loaded_pair(hydro_config(1e30), a, eps);
   std::vector<double> out;
   mean_stresses(sim, StressVolume::sphere, out);
   const double r = sim.beams.ref[0].radius;

@@ -33,6 +33,18 @@ double axial_omega(const Simulation& sim) {
   return std::sqrt(axial_stiffness(sim.beams.ref[0], sim.beam_material) / sim.el.mass[1]);
 }
 
+// Torsional angular frequency of element 1 of axial_oscillator, sqrt(GJ / (L0 · 0.4 m r²)),
+// from the closed forms (not from the element's stored inertia).
+double torsion_omega(const Simulation& sim) {
+  const double rb = sim.beams.ref[0].radius;
+  const double gj = sim.beam_material.shear_modulus * 0.5 * std::numbers::pi * std::pow(rb, 4);
+  const double inertia = 0.4 * sim.el.mass[1] * sim.el.radius[1] * sim.el.radius[1];
+  return std::sqrt(gj / (sim.beams.ref[0].length0 * inertia));
+}
+
+// Rotation angle of q about x (q a rotation about x).
+double twist_about_x(const Quat& q) { return 2.0 * std::atan2(q.x(), q.w()); }
+
 }  // namespace
 
 TEST_CASE("integrator: free rotation keeps a unit quaternion and the exact angle", "[integrator]") {
@@ -171,16 +183,12 @@ namespace {
 std::vector<double> twist_history(RunConfig c, double psi0, int steps, double* omega) {
   Simulation sim = axial_oscillator(c);
   sim.el.orientation[1] = Quat(Eigen::AngleAxisd(psi0, Vec3::UnitX()));
-  const double rb = sim.beams.ref[0].radius;
-  const double gj = sim.beam_material.shear_modulus * 0.5 * std::numbers::pi * std::pow(rb, 4);
-  const double inertia = 0.4 * sim.el.mass[1] * sim.el.radius[1] * sim.el.radius[1];
-  *omega = std::sqrt(gj / (sim.beams.ref[0].length0 * inertia));
+  *omega = torsion_omega(sim);
   sim.compute_forces();
   std::vector<double> psi;
   for (int k = 0; k < steps; ++k) {
     sim.advance();
-    const Quat& q = sim.el.orientation[1];
-    psi.push_back(2.0 * std::atan2(q.x(), q.w()));
+    psi.push_back(twist_about_x(sim.el.orientation[1]));
   }
   return psi;
 }
@@ -380,13 +388,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Torsional angular frequency of element 1 of axial_oscillator: sqrt(GJ / (L0 I)).
-double torsion_omega(const Simulation& sim) {
-  const double rb = sim.beams.ref[0].radius;
-  const double gj = sim.beam_material.shear_modulus * 0.5 * std::numbers::pi * std::pow(rb, 4);
-  return std::sqrt(gj / (sim.beams.ref[0].length0 * sim.el.inertia[1]));
-}
-
 // A stage that makes element 0's velocity NaN at the end of step `at` (a blow-up between
 // two guard checks).
 struct PoisonAt : Stage {
@@ -447,8 +448,7 @@ TEST_CASE("integrator: beta damping acts on rotations with the same law", "[inte
     sim.el.orientation[1] = Quat(Eigen::AngleAxisd(psi0, Vec3::UnitX()));
     sim.compute_forces();
     sim.advance();
-    const Quat& q = sim.el.orientation[1];
-    const double psi1 = 2.0 * std::atan2(q.x(), q.w());
+    const double psi1 = twist_about_x(sim.el.orientation[1]);
     CHECK((psi0 - psi1) / psi0 == Approx(0.5 * beta * h * h).epsilon(5e-3));
   }
 }
@@ -469,8 +469,7 @@ TEST_CASE("integrator: fixed components stay fixed under beta damping", "[integr
   REQUIRE(std::abs(sim.el.torque[1].x()) > 0.0);
   for (int k = 0; k < 10; ++k) sim.advance();
   CHECK(sim.el.position[1].x() == x0);
-  const Quat& q = sim.el.orientation[1];
-  const double psi = 2.0 * std::atan2(q.x(), q.w());
+  const double psi = twist_about_x(sim.el.orientation[1]);
   CHECK(std::abs(psi - 1e-4) < 1e-9 * 1e-4);
 }
 
