@@ -206,6 +206,31 @@ TEST_CASE("beam: end rotation is robust for tiny and large angles", "[beam]") {
   CHECK(end_rotation(n, e2).z() == Approx(b).epsilon(1e-12));
 }
 
+// The small-angle series (below 0.01 rad) and the atan2 branch must agree with atan2 to
+// round-off on both sides of the switch: a truncated series or a switch moved to 0.1 rad
+// is off by 1e-13 to 1e-11 near its edge, far below the closed-form tests' tolerances.
+// 2e-15 relative is about 9 ulp (the series adds a few roundings; atan2 itself is within
+// 1 ulp); the series' own truncation, t^10/11 at t = 0.01, is 1e-21.
+TEST_CASE("beam: end rotation and twist angle equal atan2 to round-off across the series switch",
+          "[beam]") {
+  const Vec3 n = Vec3::UnitX();
+  for (double a : {1e-7, 1e-4, 3e-3, 0.0099, 0.0101, 0.03, 0.099, 0.3, 1.5, 3.0}) {
+    CAPTURE(a);
+    const double c = std::cos(a), s = std::sin(a);
+    const double exact = std::atan2(s, c);
+    const Vec3 e(c, s, 0.0);
+    const Vec3 r = end_rotation(n, e);
+    CHECK(std::abs(r.z() - exact) <= 2e-15 * exact);
+    CHECK(r.x() == 0.0);
+    CHECK(r.y() == 0.0);
+    // The twist angle, signed, from the same pair of arguments.
+    CHECK(std::abs(detail::angle_of(s, c) - exact) <= 2e-15 * exact);
+    CHECK(std::abs(detail::angle_of(-s, c) + exact) <= 2e-15 * exact);
+    // A scaled pair gives the same angle (the twist's projections are not normalised).
+    CHECK(std::abs(detail::angle_of(3.5 * s, 3.5 * c) - exact) <= 2e-15 * exact);
+  }
+}
+
 // The vector force loop (core/model/beam_batch.hpp) against the reference beam_loads():
 // random element frames at creation (the R_k R_k0ᵀ path), deformed states with small
 // rotations (series lanes) and large ones (the exact fallback), broken beams, and a beam
