@@ -138,15 +138,20 @@ void make_dir(const std::string& dir) {
 // sample.h5 a run may read, plots) are left alone. One of these names taken by a directory or
 // a link is refused before anything is removed or written: the run would fail on it later,
 // after the earlier outputs were gone. `also` names further files the command writes and
-// replaces itself (`granosim sample`: sample.h5, beam_directions.csv), checked but not
-// removed.
+// replaces itself (`granosim sample`: sample.h5, its temporary sample.h5.tmp,
+// beam_directions.csv), checked but not removed. The temporary names that summary.yaml and
+// fields.xmf are written under before their rename are checked too, so that a directory
+// there stops the command before the run instead of after it.
 void clear_outputs(const std::string& dir, std::initializer_list<const char*> also = {}) {
   static constexpr const char* kOutputs[] = {"curves.csv", "summary.yaml", "fields.h5",
                                              "fields.xmf", "test.csv", "critical_elements.csv",
                                              "broken_beams.csv", "cardinal_histogram.csv",
                                              "radius_histogram.csv", "direction_histogram.csv",
                                              // granosim sample's: another sample's beams
-                                             "beam_directions.csv"};
+                                             "beam_directions.csv",
+                                             // written first, then renamed: a stale one is
+                                             // removed, a directory there refused
+                                             "summary.yaml.tmp", "fields.xmf.tmp"};
   std::vector<fs::path> paths;
   for (const char* name : kOutputs) paths.push_back(fs::path(dir) / name);
   for (const char* name : also) paths.push_back(fs::path(dir) / name);
@@ -625,7 +630,8 @@ int sample_config(const RunConfig& config, const std::string& deck_path, const R
   State st = assemble(sample, config.material, config.beam);
   const std::string dir = out_dir_for(opt, deck_path);
   make_dir(dir);
-  clear_outputs(dir, {"sample.h5", "beam_directions.csv"});  // a run's outputs would not match
+  // A run's outputs would not match the new sample.
+  clear_outputs(dir, {"sample.h5", "sample.h5.tmp", "beam_directions.csv"});
   const std::string path = (fs::path(dir) / "sample.h5").string();
   save_sample(path, sample, st.beams.ref, st.elements.orientation, config.deck_text, seed);
   // Criteria as CSV: the distributions, and every beam's direction (for scripts/plot_fabric).

@@ -102,6 +102,18 @@ void check_contents(const Sample& s, const h5::Context& ctx) {
     for (const auto& [name, v] : unit)
       if (!(std::abs(v->squaredNorm() - 1.0) <= 1e-9))
         ctx.fail_read(row(name, k) + "expected a unit vector, found " + vec_text(*v));
+    // Each end's twist reference lies at right angles to its axis: a perpendicular along the
+    // axis would pass the checks below and leave the twist to the projection of a null vector
+    // (a run that blows up, reported as an instability instead of a bad file).
+    const struct {
+      const char *perp, *dir;
+      double cosine;
+    } ends[] = {{"beam_ref/perp1", "beam_ref/dir1", r.perp1.dot(r.dir1)},
+                {"beam_ref/perp2", "beam_ref/dir2", r.perp2.dot(r.dir2)}};
+    for (const auto& e : ends)
+      if (!(std::abs(e.cosine) <= 1e-9))
+        ctx.fail_read(row(e.perp, k) + "expected a vector at right angles to " + e.dir +
+                      " (the beam axis), found one at cosine " + num(e.cosine));
     // A sample starts stress-free: each beam's reference is the state of its two elements.
     const auto i = static_cast<std::size_t>(s.bonds[k][0]);
     const auto j = static_cast<std::size_t>(s.bonds[k][1]);

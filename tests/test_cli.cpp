@@ -373,6 +373,11 @@ TEST_CASE("cli: SIGINT and SIGTERM end a run with complete outputs", "[cli][sign
 // step, as curves.csv: a run killed outright (SIGKILL, a node lost) keeps them so far.
 TEST_CASE("cli: a killed run keeps its test records and failure events so far", "[cli][signal]") {
   const std::string out = scratch("killed");
+  // An earlier run's summary in the directory: removed before the run, so that it cannot
+  // pass for the killed run's.
+  fs::create_directories(out);
+  std::ofstream(out + "/summary.yaml") << "run: {status: completed}\n";
+  REQUIRE(fs::exists(out + "/summary.yaml"));
   // Python kills the run (5 000-element tensile test to failure) as soon as a critical
   // element is on file while the run is still going, and fails if it ended first.
   const std::string py =

@@ -26,6 +26,7 @@
 #include "core/state/state.hpp"
 #include "io/csv.hpp"
 #include "io/fields.hpp"
+#include "io/runner.hpp"
 #include "io/sample_file.hpp"
 #include "io/summary.hpp"
 #include "support.hpp"
@@ -809,4 +810,716 @@ TEST_CASE("Summary: nested YAML in insertion order, full precision", "[output]")
                                             "counts", "nothing", "above", "below"});
 
   CHECK_THROWS_AS(s.write(dir.file("no/such/dir/summary.yaml")), UserError);
+}
+
+// ---- audit of the output side: behaviours the tests above leave open ----
+
+TEST_CASE("CSV writer: the header is on disk at once, batched rows after flush()", "[output]") {
+  TempDir dir("csv_flush");
+  const std::string path = dir.file("log.csv");
+  CsvWriter w(path, {"step", "force_N", "depth_m"});
+  // A run killed before its first row still leaves a CSV with its header.
+  CHECK(slurp(path) == "step,force_N,depth_m\n");
+  w.row({1.0, 2.0, 3.0}, false);
+  w.row({2.0, 4.0, 6.0}, false);
+  w.flush();  // a batch of rows (the test and failure logs): on disk after flush()
+  CHECK(slurp(path) == "step,force_N,depth_m\n1,2,3\n2,4,6\n");
+  // A moved writer keeps its file and its row count (the next row is row 3).
+  CsvWriter moved(std::move(w));
+  CHECK(moved.rows_written() == 2);
+  try {
+    moved.row({3.0, std::numeric_limits<double>::infinity(), 9.0});
+    FAIL("no error");
+  } catch (const NumericalError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("in column force_N of " + path + ", row 3:"));
+  }
+  // Column names a CSV reader would split or quote are refused.
+  for (const char* bad : {"a\"b", "a,b", "", "a\nb"})
+    CHECK_THROWS_AS(CsvWriter(dir.file("bad.csv"), {"ok", bad}), InternalError);
+}
+
+TEST_CASE("read_csv: a leading plus sign, short rows named", "[output]") {
+  TempDir dir("csv_read");
+  write_text(dir.file("plus.csv"), "a,b\n+1.5,-2\n");
+  std::vector<std::string> cols;
+  CHECK(read_csv(dir.file("plus.csv"), cols) == std::vector<std::vector<double>>{{1.5, -2.0}});
+  write_text(dir.file("short.csv"), "a,b,c\n1,2,3\n4,5\n");
+  try {
+    read_csv(dir.file("short.csv"), cols);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("short.csv:3: 2 values, header has 3 columns"));
+  }
+}
+
+TEST_CASE("Summary: strings quoted, double lists in flow style, exponents kept", "[output]") {
+  TempDir dir("summary_text");
+  Summary s;
+  s.set("deck", "1e5");    // a YAML reader would take it unquoted as a number
+  s.set("flag", "true");   // ... or as a bool
+  s.set("small", 2.5e-6);  // a point already: no second one
+  s.set("big", 1.5e300);
+  s.set("curve", std::vector<double>{0.1, 1e-300, -2.5});
+  const std::string text = s.to_yaml();
+  CHECK_THAT(text, Catch::Contains("deck: \"1e5\"\n"));
+  CHECK_THAT(text, Catch::Contains("flag: \"true\"\n"));
+  CHECK_THAT(text, Catch::Contains("small: 2.5e-06\n"));
+  CHECK_THAT(text, Catch::Contains("big: 1.5e+300\n"));
+  CHECK_THAT(text, Catch::Contains("curve: [0.1, 1.0e-300, -2.5]\n"));
+  const YAML::Node y = YAML::Load(text);
+  CHECK(y["small"].as<double>() == 2.5e-6);
+  CHECK(y["big"].as<double>() == 1.5e300);
+  // A rename that fails (the path is a directory that is not empty) leaves no temporary file.
+  fs::create_directories(dir.path / "taken" / "inside");
+  CHECK_THROWS_AS(s.write(dir.file("taken")), UserError);
+  CHECK(!fs::exists(dir.file("taken.tmp")));
+  CHECK(fs::is_directory(dir.path / "taken" / "inside"));
+}
+
+TEST_CASE("HDF5 fields: XDMF types, precisions and centres; events and units", "[output]") {
+  TempDir dir("fields_xmf");
+  Elements el;
+  Beams beams;
+  small_state(el, beams);
+  {
+    FieldWriter w(dir.path.string(), "", 1);
+    w.write(7, 7e-9, el, beams, {}, {}, {});
+    // What a writer is given must match the topology it wrote: programming errors.
+    Elements fewer = el;
+    fewer.resize(3);
+    CHECK_THROWS_AS(w.write(8, 8e-9, fewer, beams, {}, {}, {}), InternalError);
+    CHECK_THROWS_AS(w.write(8, 8e-9, el, beams, {1.0, 2.0, 3.0}, {}, {}), InternalError);
+    CHECK_THROWS_AS(w.write(8, 8e-9, el, beams, {}, {1, 2, 3}, {}), InternalError);
+    CHECK_THROWS_AS(w.write(8, 8e-9, el, beams, {}, {}, {1, 2}), InternalError);
+    CHECK(w.snapshots() == 1);
+    FailureLog log;
+    log.critical.push_back(CriticalElementEvent{5, 5e-9, 101, 1, Vec3(1e-6, 2e-6, 3e-6), -4e6});
+    log.broken.push_back(BrokenBeamEvent{6, 6e-9, 2, 102, 103, Vec3(4e-6, 5e-6, 6e-6),
+                                         CriterionKind::rankine, BreakMode::bending, 7e7});
+    w.write_events(log);
+    CHECK_THROWS_AS(w.write_events(log), InternalError);  // written twice
+    w.close();
+  }
+  const std::string xmf = slurp(dir.file("fields.xmf"));
+  // Each attribute: its type, centre and the number type and precision of its dataset.
+  const std::string base = "fields.h5:/snapshots/000007/";
+  const auto attr = [&](const std::string& name, const std::string& type, const std::string& center,
+                        const std::string& dims, const std::string& number, int precision) {
+    const std::string want = "<Attribute Name=\"" + name + "\" AttributeType=\"" + type +
+                             "\" Center=\"" + center + "\">\n" + std::string(12, ' ') +
+                             "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + number +
+                             "\" Precision=\"" + std::to_string(precision) + "\" Format=\"HDF\">" +
+                             base + name + "</DataItem>\n";
+    INFO(name);
+    CHECK_THAT(xmf, Catch::Contains(want));
+  };
+  attr("radius", "Scalar", "Node", "4", "Float", 8);
+  attr("velocity", "Vector", "Node", "4 3", "Float", 8);
+  attr("mean_stress", "Scalar", "Node", "4", "Float", 8);
+  attr("critical", "Scalar", "Node", "4", "UChar", 1);
+  attr("critical_step", "Scalar", "Node", "4", "Int", 8);
+  attr("id", "Scalar", "Node", "4", "Int", 8);
+  attr("intact", "Scalar", "Cell", "3", "UChar", 1);
+  attr("broken_step", "Scalar", "Cell", "3", "Int", 8);
+  CHECK_THAT(xmf, Catch::Contains("<Time Value=\"7e-09\"/>"));
+
+  H5 f{H5Fopen(dir.file("fields.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  REQUIRE(f.id >= 0);
+  CHECK(read_all<std::int64_t>(f.id, "/events/critical/step", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{5});
+  CHECK(read_all<double>(f.id, "/events/critical/time", H5T_NATIVE_DOUBLE) ==
+        std::vector<double>{5e-9});
+  CHECK(read_all<std::int64_t>(f.id, "/events/critical/element", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{101});
+  CHECK(read_all<std::int64_t>(f.id, "/events/broken/step", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{6});
+  CHECK(read_all<double>(f.id, "/events/broken/time", H5T_NATIVE_DOUBLE) ==
+        std::vector<double>{6e-9});
+  CHECK(read_all<std::int64_t>(f.id, "/events/broken/beam", H5T_NATIVE_INT64) ==
+        std::vector<std::int64_t>{2});
+  CHECK(read_all<double>(f.id, "/events/broken/stress", H5T_NATIVE_DOUBLE) ==
+        std::vector<double>{7e7});
+  // Every floating-point dataset says its units.
+  const std::pair<const char*, const char*> units[] = {{"/snapshots/000007/position", "m"},
+                                                       {"/snapshots/000007/radius", "m"},
+                                                       {"/snapshots/000007/velocity", "m/s"},
+                                                       {"/snapshots/000007/orientation", "1"},
+                                                       {"/snapshots/000007/mean_stress", "Pa"},
+                                                       {"/events/critical/time", "s"},
+                                                       {"/events/critical/position", "m"},
+                                                       {"/events/critical/mean_stress", "Pa"},
+                                                       {"/events/broken/time", "s"},
+                                                       {"/events/broken/midpoint", "m"},
+                                                       {"/events/broken/stress", "Pa"}};
+  for (const auto& [ds, u] : units) {
+    INFO(ds);
+    CHECK(read_attr_string(f.id, ds, "units") == u);
+  }
+}
+
+TEST_CASE("HDF5 fields: a state without beams has no beam grid in the XDMF", "[output]") {
+  TempDir dir("fields_nobeams");
+  Elements el;
+  Beams beams;
+  small_state(el, beams);
+  beams.resize(0);
+  {
+    FieldWriter w(dir.path.string(), "", 1);
+    w.write(0, 0.0, el, beams, {}, {}, {});
+    w.close();
+  }
+  const std::string xmf = slurp(dir.file("fields.xmf"));
+  CHECK_THAT(xmf, Catch::Contains("<Grid Name=\"elements\""));
+  CHECK_THAT(xmf, !Catch::Contains("<Grid Name=\"beams\""));
+  CHECK_THAT(xmf, !Catch::Contains("Polyline"));
+}
+
+namespace {
+
+// A copy of `good` named `name` in `dir`, changed by `change` (given the open file).
+template <class F>
+std::string edited_copy(const TempDir& dir, const std::string& good, const std::string& name,
+                        F&& change) {
+  const std::string p = dir.file(name);
+  fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+  H5 f{H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+  REQUIRE(f.id >= 0);
+  change(f.id);
+  return p;
+}
+
+void put_dataset(hid_t f, const char* name, hid_t type, const void* data) {
+  H5 ds{H5Dopen2(f, name, H5P_DEFAULT), H5Dclose};
+  REQUIRE(H5Dwrite(ds.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0);
+}
+
+void put_attr(hid_t f, const char* group, const char* name, hid_t type, const void* v) {
+  INFO(group << "/" << name);
+  H5 g{H5Gopen2(f, group, H5P_DEFAULT), H5Gclose};
+  H5 a{H5Aopen(g.id, name, H5P_DEFAULT), H5Aclose};
+  REQUIRE(a.id >= 0);
+  REQUIRE(H5Awrite(a.id, type, v) >= 0);
+}
+
+// The 3-vectors of every beam's reference field `get`, row `k` changed by `change`.
+template <class G, class C>
+std::vector<double> ref_rows(const std::vector<BeamRef>& refs, G&& get, std::size_t k, C&& change) {
+  std::vector<double> v;
+  for (std::size_t b = 0; b < refs.size(); ++b) {
+    Vec3 u = get(refs[b]);
+    if (b == k) u = change(u);
+    v.insert(v.end(), {u.x(), u.y(), u.z()});
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("Sample file: every bad beam reference, shape and report value is named", "[output]") {
+  TempDir dir("sample_refs");
+  const Sample s = small_sample();
+  const std::vector<BeamRef> refs = stress_free_refs(s, {});
+  const std::string good = dir.file("good.h5");
+  save_sample(good, s, refs, {}, "", 1);
+  REQUIRE(load_sample(good).size() == 5);
+  const auto edit = [&](const std::string& name, auto&& change) {
+    return edited_copy(dir, good, name, change);
+  };
+  const auto doubles = [&](const std::string& name, const char* ds, std::vector<double> v) {
+    return edit(name, [&](hid_t f) { put_dataset(f, ds, H5T_NATIVE_DOUBLE, v.data()); });
+  };
+  const auto report_attr = [&](const std::string& name, const char* attr, double v) {
+    return edit(name, [&](hid_t f) { put_attr(f, "report", attr, H5T_NATIVE_DOUBLE, &v); });
+  };
+  std::vector<double> beam_radius, length0;
+  for (const auto& r : refs) {
+    beam_radius.push_back(r.radius);
+    length0.push_back(r.length0);
+  }
+  // The beam radius is in no stress-free check: refused by its own.
+  for (const double bad : {0.0, std::numeric_limits<double>::quiet_NaN()}) {
+    std::vector<double> v = beam_radius;
+    v[2] = bad;
+    expect_user_error(doubles("brad.h5", "beam_ref/radius", v),
+                      "dataset 'beam_ref/radius' row 2: expected a radius > 0, found");
+  }
+  {
+    std::vector<double> v = length0;
+    v[1] = -v[1];
+    expect_user_error(doubles("lneg.h5", "beam_ref/length0", v),
+                      "dataset 'beam_ref/length0' row 1: expected a length > 0, found -");
+    // 1e-7 relative off the elements' distance: not a stress-free reference (1e-9 is).
+    v = length0;
+    v[1] *= 1.0 + 1e-7;
+    expect_user_error(doubles("l7.h5", "beam_ref/length0", v),
+                      "group 'beam_ref' row 1: expected the reference of a stress-free beam");
+  }
+  // Both perpendiculars of a beam scaled alike agree with each other: only their norm tells.
+  const auto twice = [](const Vec3& u) -> Vec3 { return 2.0 * u; };
+  const auto perp1 = ref_rows(
+      refs, [](const BeamRef& r) { return r.perp1; }, 1, twice);
+  const auto perp2 = ref_rows(
+      refs, [](const BeamRef& r) { return r.perp2; }, 1, twice);
+  expect_user_error(edit("perps.h5",
+                         [&](hid_t f) {
+                           put_dataset(f, "beam_ref/perp1", H5T_NATIVE_DOUBLE, perp1.data());
+                           put_dataset(f, "beam_ref/perp2", H5T_NATIVE_DOUBLE, perp2.data());
+                         }),
+                    "dataset 'beam_ref/perp1' row 1: expected a unit vector, found");
+  expect_user_error(
+      edit("perp2.h5",
+           [&](hid_t f) { put_dataset(f, "beam_ref/perp2", H5T_NATIVE_DOUBLE, perp2.data()); }),
+      "dataset 'beam_ref/perp2' row 1: expected a unit vector, found");
+  // A perpendicular along its end's axis: unit, and both ends agree, but no twist reference
+  // (the run would blow up instead of refusing the file).
+  const auto p1_own = ref_rows(
+      refs, [](const BeamRef& r) { return r.perp1; }, 1, [](const Vec3& u) { return u; });
+  const auto p1_axial = ref_rows(
+      refs, [](const BeamRef& r) { return r.perp1; }, 1, [&](const Vec3&) { return refs[1].dir1; });
+  const auto p2_axial = ref_rows(
+      refs, [](const BeamRef& r) { return r.perp2; }, 1, [&](const Vec3&) { return refs[1].dir2; });
+  const auto perps_of = [&](const std::string& name, const std::vector<double>& p1,
+                            const std::vector<double>& p2) {
+    return edit(name, [&](hid_t f) {
+      put_dataset(f, "beam_ref/perp1", H5T_NATIVE_DOUBLE, p1.data());
+      put_dataset(f, "beam_ref/perp2", H5T_NATIVE_DOUBLE, p2.data());
+    });
+  };
+  expect_user_error(perps_of("axial_perps.h5", p1_axial, p2_axial),
+                    "dataset 'beam_ref/perp1' row 1: expected a vector at right angles to "
+                    "beam_ref/dir1 (the beam axis), found one at cosine 1");
+  expect_user_error(perps_of("axial_perp2.h5", p1_own, p2_axial),
+                    "dataset 'beam_ref/perp2' row 1: expected a vector at right angles to "
+                    "beam_ref/dir2 (the beam axis), found one at cosine 1");
+  // The first end's chord reversed (the second end's is checked above).
+  expect_user_error(doubles("dir1.h5", "beam_ref/dir1",
+                            ref_rows(
+                                refs, [](const BeamRef& r) { return r.dir1; }, 1,
+                                [](const Vec3& u) -> Vec3 { return -u; })),
+                    "group 'beam_ref' row 1: expected the reference of a stress-free beam");
+  // An element radius that is not finite (the volume fraction would say it otherwise).
+  {
+    std::vector<double> v = s.radius;
+    v[3] = std::numeric_limits<double>::infinity();
+    expect_user_error(doubles("rinf.h5", "radius", v),
+                      "dataset 'radius' row 3: expected a radius > 0, found inf");
+  }
+  // A quaternion of norm 1 + 1e-8: far above round-off, though it leaves vectors unchanged.
+  {
+    std::vector<double> q(20, 0.0);
+    for (std::size_t i = 0; i < 5; ++i) q[4 * i] = 1.0;
+    q[8] = 1.0 + 1e-8;
+    expect_user_error(doubles("q8.h5", "orientation", q),
+                      "dataset 'orientation' row 2: expected a unit quaternion");
+  }
+  // The report's counts: the beam count too.
+  const std::int64_t five = 5;
+  expect_user_error(
+      edit("beams.h5", [&](hid_t f) { put_attr(f, "report", "beams", H5T_NATIVE_INT64, &five); }),
+      "group 'report' describes 5 elements and 5 beams, the datasets hold 5 and 4");
+  expect_user_error(
+      edit("cmax.h5",
+           [&](hid_t f) { put_attr(f, "report", "cardinal_max", H5T_NATIVE_INT64, &five); }),
+      "gives cardinal_max 5, the datasets give 2");
+  // Each real criterion the tests above leave alone.
+  expect_user_error(report_attr("rstd.h5", "radius_std", s.report.radius_std * 1.01),
+                    "group 'report' gives radius_std ");
+  expect_user_error(report_attr("rmin.h5", "radius_min", 2e-4),
+                    "gives radius_min 0.0002, the datasets give 0.00025");
+  expect_user_error(report_attr("rmean.h5", "radius_mean", 3e-4), "gives radius_mean 0.0003");
+  expect_user_error(report_attr("fdev.h5", "fabric_deviator", s.report.fabric_deviator + 0.01),
+                    "group 'report' gives fabric_deviator ");
+  {
+    std::vector<double> fab(9);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) fab[static_cast<std::size_t>(3 * i + j)] = s.report.fabric(i, j);
+    fab[8] += 0.1;
+    expect_user_error(doubles("f22.h5", "report/fabric", fab), "group 'report' gives fabric[2][2]");
+  }
+  // The shape: a cylinder of length 0, a kind that is neither.
+  const double zero = 0.0;
+  expect_user_error(
+      edit("len0.h5", [&](hid_t f) { put_attr(f, "shape", "length", H5T_NATIVE_DOUBLE, &zero); }),
+      "attributes 'shape/radius' and 'shape/length': expected lengths > 0, found 0.0007 and 0");
+  expect_user_error(edit("sphere.h5",
+                         [](hid_t f) {
+                           H5 t{H5Tcopy(H5T_C_S1), H5Tclose};
+                           H5Tset_size(t.id, H5T_VARIABLE);
+                           H5Tset_cset(t.id, H5T_CSET_UTF8);
+                           const char* kind = "sphere";
+                           REQUIRE(H5Adelete_by_name(f, "shape", "kind", H5P_DEFAULT) >= 0);
+                           H5 sp{H5Screate(H5S_SCALAR), H5Sclose};
+                           H5 a{H5Acreate_by_name(f, "shape", "kind", t.id, sp.id, H5P_DEFAULT,
+                                                  H5P_DEFAULT, H5P_DEFAULT),
+                                H5Aclose};
+                           REQUIRE(H5Awrite(a.id, t.id, &kind) >= 0);
+                         }),
+                    "shape kind 'sphere', expected box or cylinder");
+  // A box with a side of 0.
+  Sample b = s;
+  b.shape.kind = ShapeKind::box;
+  compute_report(b);
+  const std::string box = dir.file("box.h5");
+  save_sample(box, b, refs, {}, "", 1);
+  REQUIRE(load_sample(box).shape.kind == ShapeKind::box);
+  const std::string flat = edited_copy(dir, box, "flat.h5", [&](hid_t f) {
+    const double size[3] = {1e-3, 0.0, 3e-3};
+    put_attr(f, "shape", "size", H5T_NATIVE_DOUBLE, size);
+  });
+  expect_user_error(flat,
+                    "attribute 'shape/size': expected 3 lengths > 0, found [0.001, 0, 0.003]");
+  // A directory is not a sample file.
+  fs::create_directories(dir.path / "dir.h5");
+  expect_user_error(dir.file("dir.h5"), "is a directory, not a sample file");
+}
+
+TEST_CASE("Sample file: units of every dataset; the histograms are formed again", "[output]") {
+  TempDir dir("sample_units");
+  const Sample s = small_sample();
+  const std::string path = dir.file("s.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  {
+    H5 f{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+    REQUIRE(f.id >= 0);
+    const std::pair<const char*, const char*> units[] = {
+        {"position", "m"},         {"radius", "m"},          {"orientation", "1"},
+        {"beam_ref/length0", "m"}, {"beam_ref/radius", "m"}, {"beam_ref/dir1", "1"},
+        {"beam_ref/dir2", "1"},    {"beam_ref/perp1", "1"},  {"beam_ref/perp2", "1"},
+        {"report/fabric", "1"}};
+    for (const auto& [ds, u] : units) {
+      INFO(ds);
+      CHECK(read_attr_string(f.id, ds, "units") == u);
+    }
+  }
+  // The file stores no radius or direction histogram: the loaded report has them all the same.
+  const Sample l = load_sample(path);
+  REQUIRE(!s.report.radius_histogram.empty());
+  CHECK(l.report.radius_histogram == s.report.radius_histogram);
+  CHECK(l.report.direction_histogram == s.report.direction_histogram);
+  CHECK(l.report.direction_density_min == s.report.direction_density_min);
+  CHECK(l.report.direction_density_max == s.report.direction_density_max);
+  CHECK(l.report.direction_density_max > 0.0);
+}
+
+namespace {
+
+// A run of the small sample's file: no groups, no test, curves of the step only.
+RunConfig file_config(const std::string& sample_path) {
+  RunConfig c = test::basic_config();
+  c.sample.source = SampleSource::file;
+  c.sample.file = sample_path;
+  c.stop.max_steps = 200;
+  c.output.curves = {"step"};
+  c.output.fields = false;
+  c.deck_text = "sample: {source: file}\n";
+  return c;
+}
+
+RunOptions quiet_into(const TempDir& dir, const std::string& sub) {
+  RunOptions opt;
+  opt.out_dir = dir.file(sub);
+  opt.quiet = true;
+  opt.threads = 1;
+  return opt;
+}
+
+}  // namespace
+
+TEST_CASE("Runner: summary.yaml and the distribution CSVs hold the sample's report", "[output]") {
+  TempDir dir("runner_report");
+  const Sample s = small_sample();
+  const std::string path = dir.file("in.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const RunOptions opt = quiet_into(dir, "out");
+  REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
+  const SampleReport r = load_sample(opt.out_dir + "/sample.h5").report;
+  REQUIRE(r.radius_min < r.radius_max);
+
+  const YAML::Node y = YAML::LoadFile(opt.out_dir + "/summary.yaml")["sample"];
+  CHECK(y["elements"].as<std::int64_t>() == 5);
+  CHECK(y["beams"].as<std::int64_t>() == 4);
+  CHECK(y["volume_fraction"].as<double>() == r.volume_fraction);
+  CHECK(y["cardinal_mean"].as<double>() == r.cardinal_mean);
+  CHECK(y["cardinal_min"].as<std::int64_t>() == r.cardinal_min);
+  CHECK(y["cardinal_max"].as<std::int64_t>() == r.cardinal_max);
+  CHECK(y["cardinal_histogram"].as<std::vector<std::int64_t>>() == r.cardinal_histogram);
+  CHECK(y["fabric_deviator"].as<double>() == r.fabric_deviator);
+  CHECK(y["direction_density_min"].as<double>() == r.direction_density_min);
+  CHECK(y["direction_density_max"].as<double>() == r.direction_density_max);
+  CHECK(y["radius_mean_m"].as<double>() == r.radius_mean);
+  CHECK(y["radius_std_m"].as<double>() == r.radius_std);
+  CHECK(y["radius_min_m"].as<double>() == r.radius_min);
+  CHECK(y["radius_max_m"].as<double>() == r.radius_max);
+  CHECK(y["radius_histogram"].as<std::vector<std::int64_t>>() == r.radius_histogram);
+  CHECK(y["mean_overlap_m"].as<double>() == r.mean_overlap);
+  CHECK(y["max_overlap_m"].as<double>() == r.max_overlap);
+  CHECK(y["dropped_edges"].as<std::int64_t>() == 11);
+  CHECK(y["surface_fraction"].as<double>() == r.surface_fraction);
+  CHECK(r.surface_fraction != r.fabric_deviator);
+
+  std::vector<std::string> cols;
+  const auto card = read_csv(opt.out_dir + "/cardinal_histogram.csv", cols);
+  CHECK(cols == std::vector<std::string>{"beams", "elements"});
+  REQUIRE(card.size() == r.cardinal_histogram.size());
+  for (std::size_t k = 0; k < card.size(); ++k)
+    CHECK(card[k] == std::vector<double>{static_cast<double>(k),
+                                         static_cast<double>(r.cardinal_histogram[k])});
+  // Equal bins from the least radius to the largest, end to end.
+  const auto rad = read_csv(opt.out_dir + "/radius_histogram.csv", cols);
+  REQUIRE(rad.size() == r.radius_histogram.size());
+  REQUIRE(rad.size() == static_cast<std::size_t>(kRadiusBins));
+  const double w = (r.radius_max - r.radius_min) / kRadiusBins;
+  for (std::size_t k = 0; k < rad.size(); ++k) {
+    CHECK(rad[k][0] == Approx(r.radius_min + w * static_cast<double>(k)).epsilon(1e-12));
+    CHECK(rad[k][1] == Approx(r.radius_min + w * static_cast<double>(k + 1)).epsilon(1e-12));
+    CHECK(rad[k][2] == static_cast<double>(r.radius_histogram[k]));
+  }
+  CHECK(rad.front()[0] == r.radius_min);
+  CHECK(rad.back()[1] == r.radius_max);
+  // Density: beams in the bin over the isotropic expectation beams / bins.
+  const auto dirs = read_csv(opt.out_dir + "/direction_histogram.csv", cols);
+  REQUIRE(dirs.size() == static_cast<std::size_t>(kPolarBins * kAzimuthBins));
+  double beams = 0.0, density_max = 0.0;
+  for (const auto& row : dirs) {
+    beams += row[4];
+    CHECK(row[5] == Approx(row[4] / (4.0 / (kPolarBins * kAzimuthBins))).epsilon(1e-12));
+    density_max = std::max(density_max, row[5]);
+  }
+  CHECK(beams == 4.0);
+  CHECK(density_max == Approx(r.direction_density_max).epsilon(1e-12));
+}
+
+TEST_CASE(
+    "Runner: a link among the outputs, or a directory at a temporary name, is refused before "
+    "anything is removed",
+    "[output]") {
+  TempDir dir("runner_clear");
+  const Sample s = small_sample();
+  const std::string path = dir.file("in.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const RunConfig c = file_config(path);
+
+  // A link where a run writes a file (to a file, or dangling) is refused, nothing written
+  // through it.
+  const RunOptions opt = quiet_into(dir, "linked");
+  fs::create_directories(opt.out_dir);
+  write_text(dir.file("target.csv"), "kept\n");
+  fs::create_symlink(dir.file("target.csv"), opt.out_dir + "/curves.csv");
+  fs::create_symlink(dir.file("nowhere.yaml"), opt.out_dir + "/summary.yaml");
+  try {
+    run_config(c, "audit.yaml", opt);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("curves.csv: exists and is not a regular file (a link)"));
+  }
+  CHECK(slurp(dir.file("target.csv")) == "kept\n");
+  fs::remove(opt.out_dir + "/curves.csv");
+  try {
+    run_config(c, "audit.yaml", opt);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(),
+               Catch::Contains("summary.yaml: exists and is not a regular file (a link)"));
+  }
+  CHECK(!fs::exists(dir.file("nowhere.yaml")));
+
+  // The names summary.yaml and fields.xmf are written under before their rename: a
+  // directory there stops the run before anything is removed (it would fail only at the
+  // end, after the time loop), and a stale file there is removed. (An earlier summary that
+  // would outlive a failed run: "cli: a killed run keeps its test records*".)
+  const RunOptions o2 = quiet_into(dir, "tmp_names");
+  REQUIRE(run_config(c, "audit.yaml", o2) == 0);
+  REQUIRE(fs::exists(o2.out_dir + "/summary.yaml"));
+  const YAML::Node run = YAML::LoadFile(o2.out_dir + "/summary.yaml")["run"];
+  CHECK(run["steps"].as<std::int64_t>() == 200);
+  CHECK(run["bond_steps_per_second"].as<double>() ==
+        Approx(4.0 * run["steps_per_second"].as<double>()).epsilon(1e-12));
+  CHECK(run["steps_per_second"].as<double>() > 0.0);
+  RunConfig with_fields = c;
+  with_fields.output.fields = true;
+  for (const char* tmp : {"summary.yaml.tmp", "fields.xmf.tmp"}) {
+    INFO(tmp);
+    const std::string blocked = o2.out_dir + "/" + tmp;
+    fs::create_directories(blocked);
+    try {
+      run_config(with_fields, "audit.yaml", o2);
+      FAIL("no error");
+    } catch (const UserError& e) {
+      CHECK_THAT(e.what(), Catch::Contains(std::string(tmp) +
+                                           ": exists and is not a regular file (a directory)"));
+    }
+    CHECK(fs::is_directory(blocked));                 // not removed
+    CHECK(fs::exists(o2.out_dir + "/summary.yaml"));  // nothing removed
+    CHECK(fs::exists(o2.out_dir + "/curves.csv"));
+    fs::remove(blocked);
+    write_text(blocked, "stale\n");
+    REQUIRE(run_config(with_fields, "audit.yaml", o2) == 0);
+    CHECK_FALSE(fs::exists(blocked));
+  }
+  // granosim sample writes sample.h5 under sample.h5.tmp first.
+  fs::create_directories(o2.out_dir + "/sample.h5.tmp");
+  try {
+    sample_config(c, "audit.yaml", o2);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(),
+               Catch::Contains("sample.h5.tmp: exists and is not a regular file (a directory)"));
+  }
+  CHECK(fs::exists(o2.out_dir + "/summary.yaml"));
+  CHECK_FALSE(fs::exists(o2.out_dir + "/sample.h5"));
+}
+
+TEST_CASE("CSV: large negative whole numbers; blank and CRLF lines read", "[output]") {
+  // Magnitude, not value, decides the plain-digit form: -1e20 is as long as 1e20.
+  CHECK(format_double(-1e20) == "-1e+20");
+  CHECK(format_double(-1e15) == "-1e+15");
+  CHECK(format_double(-999999999999999.0) == "-999999999999999");
+  TempDir dir("csv_lines");
+  std::vector<std::string> cols;
+  write_text(dir.file("blank.csv"), "a,b\n1,2\n\n  \n3,4\n");
+  CHECK(read_csv(dir.file("blank.csv"), cols) == std::vector<std::vector<double>>{{1, 2}, {3, 4}});
+  write_text(dir.file("crlf.csv"), "a,b\r\n1,2\r\n");
+  CHECK(read_csv(dir.file("crlf.csv"), cols) == std::vector<std::vector<double>>{{1, 2}});
+  CHECK(cols == std::vector<std::string>{"a", "b"});
+}
+
+TEST_CASE("Sample file: a save that cannot rename leaves no temporary file", "[output]") {
+  TempDir dir("sample_save_fail");
+  const Sample s = small_sample();
+  fs::create_directories(dir.path / "taken.h5" / "inside");
+  CHECK_THROWS_AS(save_sample(dir.file("taken.h5"), s, stress_free_refs(s, {}), {}, "", 1),
+                  UserError);
+  CHECK(!fs::exists(dir.file("taken.h5.tmp")));
+  CHECK(fs::is_directory(dir.path / "taken.h5" / "inside"));
+}
+
+TEST_CASE(
+    "Runner: granosim sample refuses a directory sample.h5 before removing anything; "
+    "failure figures",
+    "[output]") {
+  TempDir dir("runner_sample_dir");
+  const Sample s = small_sample();
+  const std::string path = dir.file("in.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const RunOptions opt = quiet_into(dir, "out");
+  fs::create_directories(opt.out_dir + "/sample.h5/inside");
+  write_text(opt.out_dir + "/summary.yaml", "earlier\n");
+  try {
+    sample_config(file_config(path), "audit.yaml", opt);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(),
+               Catch::Contains("sample.h5: exists and is not a regular file (a directory)"));
+  }
+  CHECK(slurp(opt.out_dir + "/summary.yaml") == "earlier\n");
+
+  // With a criterion: the figures of the three break modes, and no other.
+  RunConfig c = file_config(path);
+  c.failure.criterion = CriterionKind::rankine;
+  c.failure.rankine_threshold = 1e30;
+  const RunOptions o2 = quiet_into(dir, "failure");
+  REQUIRE(run_config(c, "audit.yaml", o2) == 0);
+  const YAML::Node y = YAML::LoadFile(o2.out_dir + "/summary.yaml")["failure"];
+  CHECK(y["criterion"].as<std::string>() == "rankine");
+  CHECK(y["broken_beams"].as<std::int64_t>() == 0);
+  std::vector<std::string> modes;
+  for (const auto& kv : y["broken_by_mode"]) {
+    modes.push_back(kv.first.as<std::string>());
+    CHECK(kv.second.as<std::int64_t>() == 0);
+  }
+  CHECK(modes == std::vector<std::string>{"axial", "bending", "torsion"});
+  std::vector<std::string> cols;
+  CHECK(read_csv(o2.out_dir + "/broken_beams.csv", cols).empty());
+  CHECK(cols == broken_beam_columns());
+}
+
+TEST_CASE("Sample file: a bond joined again is named at its later row, in a longer list",
+          "[output]") {
+  // 17 bonds: more than a sort handles by insertion alone, so that the order of the two
+  // equal pairs is the tie-break's.
+  TempDir dir("sample_dup17");
+  Sample s;
+  s.shape.kind = ShapeKind::box;
+  s.shape.size = Vec3(20e-3, 2e-3, 2e-3);
+  for (int i = 0; i < 17; ++i) {
+    s.position.push_back(Vec3(1e-3 * i, i % 2 ? 0.2e-3 : 0.0, 0.0));
+    s.radius.push_back(0.4e-3);
+  }
+  for (Index i = 0; i + 1 < 17; ++i) s.bonds.push_back({i, i + 1});
+  s.bonds.push_back({3, 2});  // row 16: the pair of row 2 again
+  compute_report(s);
+  const std::string path = dir.file("dup.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  expect_user_error(path, "dataset 'bonds' row 16: elements 2 and 3 are joined again (also row 2)");
+}
+
+TEST_CASE("Runner: the last radius bin ends at the largest radius exactly", "[output]") {
+  // Radii (exact binary scalings of 0.0926 and 0.758) for which radius_min + 10 × the bin
+  // width is not radius_max (one ulp below it), with or without a fused multiply-add.
+  TempDir dir("runner_bins");
+  const double lo = std::ldexp(0.09256434160066347, -10), hi = std::ldexp(0.7582302462868173, -10);
+  REQUIRE(lo + (hi - lo) / 10 * 10 != hi);
+  Sample s;
+  s.shape.kind = ShapeKind::box;
+  s.shape.size = Vec3(10e-3, 10e-3, 10e-3);
+  s.position = {Vec3(1e-3, 1e-3, 1e-3), Vec3(4e-3, 1e-3, 1e-3), Vec3(7e-3, 1e-3, 1e-3)};
+  s.radius = {lo, 0.5 * (lo + hi), hi};
+  s.bonds = {{0, 1}, {1, 2}};
+  compute_report(s);
+  const std::string path = dir.file("in.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const RunOptions opt = quiet_into(dir, "out");
+  REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
+  std::vector<std::string> cols;
+  const auto rad = read_csv(opt.out_dir + "/radius_histogram.csv", cols);
+  REQUIRE(rad.size() == static_cast<std::size_t>(kRadiusBins));
+  CHECK(rad.front()[0] == lo);
+  CHECK(rad.back()[1] == hi);
+}
+
+TEST_CASE(
+    "Runner: the direction histogram's bin edges; criteria keys of a sample without a "
+    "target",
+    "[output]") {
+  TempDir dir("runner_dirs");
+  const Sample s = small_sample();
+  const std::string path = dir.file("in.h5");
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const RunOptions opt = quiet_into(dir, "out");
+  REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
+  std::vector<std::string> cols;
+  const auto dirs = read_csv(opt.out_dir + "/direction_histogram.csv", cols);
+  CHECK(cols == std::vector<std::string>{"ny_lo", "ny_hi", "azimuth_lo_deg", "azimuth_hi_deg",
+                                         "beams", "density"});
+  REQUIRE(dirs.size() == static_cast<std::size_t>(kPolarBins * kAzimuthBins));
+  for (int band = 0; band < kPolarBins; ++band)
+    for (int sector = 0; sector < kAzimuthBins; ++sector) {
+      const auto& row = dirs[static_cast<std::size_t>(band * kAzimuthBins + sector)];
+      INFO("band " << band << " sector " << sector);
+      CHECK(row[0] == Approx(static_cast<double>(band) / kPolarBins));
+      CHECK(row[1] == Approx(static_cast<double>(band + 1) / kPolarBins));
+      CHECK(row[2] == Approx(-180.0 + 360.0 * sector / kAzimuthBins));
+      CHECK(row[3] == Approx(-180.0 + 360.0 * (sector + 1) / kAzimuthBins));
+    }
+  // A sample file whose deck section names no packing target: no criteria to miss.
+  const YAML::Node y = YAML::LoadFile(opt.out_dir + "/summary.yaml")["sample"];
+  CHECK(y["criteria_met"].as<bool>());
+  CHECK(!y["criteria_misses"]);
+}
+
+TEST_CASE(
+    "HDF5 fields: an XDMF sidecar that cannot be renamed leaves no temporary file; "
+    "an empty sample file is refused",
+    "[output]") {
+  TempDir dir("fields_xmf_fail");
+  fs::create_directories(dir.path / "fields.xmf" / "inside");
+  CHECK_THROWS_AS(FieldWriter(dir.path.string(), "", 1), UserError);
+  CHECK(!fs::exists(dir.file("fields.xmf.tmp")));
+
+  Sample empty;
+  empty.shape.kind = ShapeKind::box;
+  empty.shape.size = Vec3(1e-3, 1e-3, 1e-3);
+  const std::string path = dir.file("empty.h5");
+  save_sample(path, empty, {}, {}, "", 1);
+  expect_user_error(path, "dataset 'position' has no rows: a sample needs at least one element");
 }
