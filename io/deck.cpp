@@ -315,7 +315,11 @@ struct Loader {
       return std::nullopt;
     }
     YAML::Node node;
-    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    // A UTF-8 byte-order mark (some editors write one) is not part of the deck. yaml-cpp skips
+    // it but counts its positions from after it, so the quote check below would read the
+    // text 3 bytes off: a valid quoted value refused, an unclosed quote let through.
+    if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
     try {
       const std::vector<YAML::Node> docs = YAML::LoadAll(text);
       if (!docs.empty()) node = docs[0];
@@ -397,7 +401,10 @@ struct Loader {
 // ---- --set overrides ------------------------------------------------------------------------
 
 void apply_override(Tree& root, const std::string& text, Errors& e) {
-  const Src s{"--set " + text, 0, 0};
+  // Shown on one line: a value's line breaks as \n.
+  std::string shown;
+  for (const char c : text) shown += c == '\n' ? std::string("\\n") : std::string(1, c);
+  const Src s{"--set " + shown, 0, 0};
   const auto eq = text.find('=');
   const std::string key = eq == std::string::npos ? "" : trim_blanks(text.substr(0, eq));
   if (key.empty()) {
@@ -435,7 +442,12 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
         }
         segs.push_back({"", idx});
         i = close;
-        if (i + 1 < key.size() && key[i + 1] == '.') ++i;
+        if (i + 1 < key.size() && key[i + 1] == '.') {
+          ++i;
+        } else if (i + 1 < key.size() && key[i + 1] != '[') {
+          ok = false;  // boundary[0]name: a name must follow a '.'
+          break;
+        }
       }
     } else {
       part += c;
@@ -449,6 +461,15 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
 
   // The value is YAML ("[0, -1 m/s, 0]", "{enabled: true}"); text that YAML reads as something
   // else than intended ("run: two") or cannot read stays a plain string.
+  // A value that opens a quote and never closes it is a typo, not text that starts with a
+  // quote (yaml-cpp fails on it, and such text would be kept as written).
+  if (!value.empty() && (value.front() == '"' || value.front() == '\'') &&
+      !quote_closed(value, 0)) {
+    e.add(s, key,
+          std::string("expected a closing ") + value.front() +
+              " for the quoted text that starts the value, found the end of the value");
+    return;
+  }
   Tree v;
   try {
     v = convert(YAML::Load(value), s.file, s, key, e, &value);
@@ -600,6 +621,10 @@ std::string integer_cell(const Tree& t, const Range& range, const std::string& e
   std::int64_t v = 0;
   const char* b = s.data() + (s.size() > 1 && s[0] == '+' ? 1 : 0);
   auto [p, ec] = std::from_chars(b, s.data() + s.size(), v);
+  if (ec == std::errc::result_out_of_range && p == s.data() + s.size())
+    return fail +
+           " (beyond the whole numbers a deck can hold, -9223372036854775808 to "
+           "9223372036854775807)";
   if (ec != std::errc() || p != s.data() + s.size()) {
     const auto d = parse_plain_number(s);  // accept 1e6 and 1000.0
     if (d && std::isfinite(*d) && std::floor(*d) == *d && std::fabs(*d) > 9.0e15)

@@ -517,6 +517,28 @@ TEST_CASE("quoted text with escaped quotes is closed; an unclosed one is an erro
                      "that starts here, found the end of the file"));
 }
 
+// A UTF-8 byte-order mark before the deck (some editors write one): yaml-cpp skips it, and
+// positions count from after it, as an editor shows them; the quote check must not read the
+// text 3 bytes off (it refused a valid double-quoted item as an unclosed ' and let an
+// unclosed title swallow the deck).
+TEST_CASE("a deck that starts with a byte-order mark reads as without it", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const std::string bom = "\xEF\xBB\xBF";
+  const std::string body = std::string(kMinimal) + "output: {curves: ['step', \"time\"]}\n";
+  const DeckResult with = load_deck(write_file(dir, "bom.yaml", bom + body).string());
+  const DeckResult without = load_deck(write_file(dir, "plain.yaml", body).string());
+  CHECK(with.config.output.curves == std::vector<std::string>{"step", "time"});
+  CHECK(with.resolved_text == without.resolved_text);
+  const auto msgs =
+      deck_errors(write_file(dir, "bom_unclosed.yaml", bom + "title: \"abc\n" + kMinimal).string());
+  CHECK(any_contains(msgs,
+                     "bom_unclosed.yaml:1:8: title: expected a closing \" for the quoted text "
+                     "that starts here, found the end of the file"));
+  const auto unknown =
+      deck_errors(write_file(dir, "bom_key.yaml", bom + "bogus: 1\n" + kMinimal).string());
+  CHECK(any_contains(unknown, "bom_key.yaml:1:1: bogus: unknown key"));
+}
+
 TEST_CASE("a missing deck file is a user error", "[deck]") {
   const auto msgs = deck_errors("no/such/deck.yaml");
   REQUIRE(msgs.size() == 1);
@@ -562,4 +584,572 @@ TEST_CASE("bad decks report every expected message", "[deck]") {
     }
   }
   CHECK(decks >= 14);
+}
+
+// ---- mutation audit of the input side: behaviours no other test pins down -----------------
+
+namespace {
+
+// The messages of loading kMinimal with `overrides` (fails the test if it loads).
+std::vector<std::string> minimal_errors(const std::vector<std::string>& overrides) {
+  const fs::path dir = scratch_dir();
+  const auto msgs = deck_errors(write_file(dir, "minimal.yaml", kMinimal).string(), overrides);
+  fs::remove_all(dir);
+  return msgs;
+}
+
+DeckResult load_minimal(const std::vector<std::string>& overrides) {
+  const fs::path dir = scratch_dir();
+  DeckResult r = load_deck(write_file(dir, "minimal.yaml", kMinimal).string(), overrides);
+  fs::remove_all(dir);
+  return r;
+}
+
+std::string all_lines(const std::vector<std::string>& msgs) {
+  std::string all;
+  for (const auto& m : msgs) all += m + "\n";
+  return all;
+}
+
+}  // namespace
+
+TEST_CASE("units: prefixes and spellings the shipped decks do not use convert exactly", "[deck]") {
+  auto si = [](const char* text, Dimension dim) {
+    const QuantityParse q = parse_quantity(text, dim);
+    INFO(text << ": " << q.error);
+    REQUIRE(q.ok);
+    return q.value;
+  };
+  CHECK(si("2 km", Dimension::length) == 2000.0);
+  CHECK(si("3 kN", Dimension::force) == 3000.0);
+  CHECK(si("0.1 TPa", Dimension::pressure) == 1e11);
+  CHECK(si("500 mrad/s", Dimension::angular_velocity) == 0.5);
+  CHECK(si("1e3 s^-1", Dimension::rate) == 1000.0);
+  CHECK(si("2200 kg/m3", Dimension::density) == 2200.0);
+  CHECK(si("-.inf", Dimension::length) == -kInfinity);
+  CHECK(si(".inf", Dimension::time) == kInfinity);
+  CHECK(si("inf", Dimension::time) == kInfinity);
+  CHECK(parse_plain_number(" 12 ") == std::optional<double>(12.0));
+  CHECK_FALSE(parse_plain_number("12abc").has_value());
+  CHECK_FALSE(parse_plain_number("12 m").has_value());
+  CHECK(dimension_description(Dimension::angular_velocity) == "an angular velocity (rad/s)");
+  CHECK(dimension_description(Dimension::energy) == "an energy (J)");
+  CHECK(dimension_description(Dimension::length) == "a length (m)");
+}
+
+TEST_CASE("key table ranges hold at their ends", "[deck]") {
+  const auto msgs = minimal_errors({"sample.radius_dispersion=0.95", "test.stop_drop=1",
+                                    "calibrate.seeds=101", "calibrate.threshold_count=1",
+                                    "material.poisson_ratio=0.5", "test.increment=0.2"});
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs,
+                     "--set sample.radius_dispersion=0.95: sample.radius_dispersion: "
+                     "expected a number in [0, 0.9], found '0.95'"));
+  CHECK(any_contains(msgs,
+                     "--set test.stop_drop=1: test.stop_drop: expected a number in (0, 1), "
+                     "found '1'"));
+  CHECK(any_contains(msgs,
+                     "--set calibrate.seeds=101: calibrate.seeds: expected an integer in "
+                     "[1, 100], found '101'"));
+  CHECK(any_contains(msgs,
+                     "--set calibrate.threshold_count=1: calibrate.threshold_count: "
+                     "expected an integer in [2, 20], found '1'"));
+  CHECK(any_contains(msgs,
+                     "--set material.poisson_ratio=0.5: material.poisson_ratio: expected "
+                     "a number in [0, 0.5), found '0.5'"));
+  CHECK(any_contains(msgs,
+                     "--set test.increment=0.2: test.increment: expected a number in "
+                     "(0, 0.1], found '0.2'"));
+  CHECK(msgs.size() == 6);
+
+  // The closed ends and the infinite ends that the table admits.
+  const DeckResult r =
+      load_minimal({"sample.radius_dispersion=0.9", "sample.seed=0", "stop.max_time=.inf",
+                    "boundary=[{name: g, region: all, release_time: 0}]", "calibrate.seeds=100",
+                    "calibrate.threshold_count=20", "test.increment=0.1"});
+  CHECK(r.config.sample.radius_dispersion == 0.9);
+  CHECK(r.config.sample.seed == 0);
+  CHECK(r.config.stop.max_time == kInfinity);
+  REQUIRE(r.config.groups.size() == 1);
+  CHECK(r.config.groups[0].release_time == 0.0);
+  CHECK(r.config.calibrate.seeds == 100);
+  CHECK(r.config.calibrate.threshold_count == 20);
+  CHECK(load_minimal({"stop.max_time=inf"}).config.stop.max_time == kInfinity);
+  CHECK(any_contains(minimal_errors({"boundary=[{name: g, region: all, release_time: -.inf}]"}),
+                     "boundary[0].release_time: expected a time (s) in [0, inf], found '-.inf'"));
+}
+
+TEST_CASE("failure.contact_loads defaults to true; booleans take on and off", "[deck]") {
+  CHECK(load_minimal({}).config.failure.contact_loads);
+  for (const char* off : {"off", "Off", "OFF", "no", "false"}) {
+    INFO(off);
+    CHECK_FALSE(
+        load_minimal({std::string("failure.contact_loads=") + off}).config.failure.contact_loads);
+  }
+  CHECK(load_minimal({"indenter.enabled=on"}).config.indenter.enabled);
+  CHECK(any_contains(minimal_errors({"failure.contact_loads=0"}),
+                     "--set failure.contact_loads=0: failure.contact_loads: expected true or "
+                     "false, found '0'"));
+}
+
+TEST_CASE("expected texts name a key's special words, list words and table range", "[deck]") {
+  const auto msgs = minimal_errors(
+      {"integrator.time_step=-1 s", "boundary=[{name: g, region: all, fix: {x: 1}}]",
+       "sample.list.beams=5", "sample.size=[1 um]", "sample.shape=" + std::string(70, 'q')});
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs,
+                     "--set integrator.time_step=-1 s: integrator.time_step: expected a "
+                     "time (s) in (0, inf) or auto, found '-1 s'"));
+  CHECK(any_contains(msgs, ": boundary[0].fix: expected a list of: x, y, z, all, found a map"));
+  CHECK(any_contains(msgs,
+                     "--set sample.list.beams=5: sample.list.beams: expected a list of "
+                     "rows [i, j] of integers in [0, inf), found '5'"));
+  // One item, and long text cut to 57 characters.
+  CHECK(any_contains(msgs,
+                     "--set sample.size=[1 um]: sample.size: expected a list of 3 lengths "
+                     "(m) in (0, inf), found a list of 1 item"));
+  CHECK_FALSE(any_contains(msgs, "found a list of 1 items"));
+  CHECK(any_contains(msgs, "sample.shape: expected one of: box, cylinder, found '" +
+                               std::string(57, 'q') + "...'"));
+  CHECK(msgs.size() == 5);
+}
+
+TEST_CASE("values nested 64 levels deep are read, deeper ones refused", "[deck]") {
+  const fs::path dir = scratch_dir();
+  // The root map is level 0, title's value level 1: n brackets put the scalar at level n + 1.
+  auto nested = [&](int n) {
+    return write_file(
+        dir, "nested_" + std::to_string(n) + ".yaml",
+        std::string(kMinimal) + "title: " + std::string(n, '[') + "x" + std::string(n, ']') + "\n");
+  };
+  const auto ok = deck_errors(nested(63).string());
+  INFO(all_lines(ok));
+  CHECK(ok.size() == 1);
+  CHECK(any_contains(ok, "nested_63.yaml:7:8: title: expected a string, found a list of 1 item"));
+  const auto deep = deck_errors(nested(64).string());
+  CHECK(any_contains(deep, "expected values nested at most 64 levels deep"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a trailing document marker after the deck is harmless", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const DeckResult r =
+      load_deck(write_file(dir, "trailing.yaml", std::string(kMinimal) + "---\n").string());
+  CHECK(r.config.beam.young_modulus == 100e9);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("include: a single path, bad entries, a fragment that is no map, a directory", "[deck]") {
+  const fs::path dir = scratch_dir();
+  fs::create_directories(dir / "sub");
+  write_file(dir, "beam.yaml", "beam: {young_modulus: 7 GPa, radius_ratio: 0.3}\n");
+  write_file(dir, "list.yaml", "- 1\n- 2\n");
+  const char* sample = "sample: {size: [4 um, 4 um, 4 um], spacing: 1 um}\n";
+  const DeckResult one =
+      load_deck(write_file(dir, "one.yaml", std::string("include: beam.yaml\n") + sample).string());
+  CHECK(one.config.beam.young_modulus == 7e9);
+  CHECK(one.config.beam.radius_ratio == 0.3);
+
+  const auto nested = deck_errors(
+      write_file(dir, "nested.yaml", std::string("include: [beam.yaml, [x.yaml]]\n") + sample)
+          .string());
+  INFO(all_lines(nested));
+  CHECK(any_contains(nested,
+                     "nested.yaml:1:22: include[1]: expected a file path, found a list "
+                     "of 1 item"));
+  CHECK(nested.size() == 1);
+
+  const auto map = deck_errors(
+      write_file(dir, "map.yaml", std::string("include: {a: beam.yaml}\n") + sample).string());
+  CHECK(any_contains(map, "map.yaml:1:10: include: expected a list of file paths, found a map"));
+
+  // A fragment that is no map is reported, and the deck's own errors are still read.
+  const auto frag = deck_errors(
+      write_file(dir, "frag.yaml",
+                 std::string("include: [list.yaml, beam.yaml]\n") + sample + "colour: red\n")
+          .string());
+  INFO(all_lines(frag));
+  CHECK(any_contains(frag,
+                     "list.yaml:1:1: expected a map of deck keys at the top level, found "
+                     "a list of 2 items"));
+  CHECK(any_contains(frag, "frag.yaml:3:1: colour: unknown key"));
+
+  const auto sub =
+      deck_errors(write_file(dir, "sub.yaml", std::string("include: [sub]\n") + sample).string());
+  CHECK(any_contains(sub, "sub.yaml:1:11: include[0]: expected an existing YAML file, found '" +
+                              (dir / "sub").string() + "' (cannot open it)"));
+  const auto deck_dir = deck_errors((dir / "sub").string());
+  REQUIRE(deck_dir.size() == 1);
+  CHECK(deck_dir[0] == (dir / "sub").string() + ": cannot open deck");
+  fs::remove_all(dir);
+}
+
+TEST_CASE("--set: no include, no empty segment before an index, no key inside a value", "[deck]") {
+  const auto msgs = minimal_errors({"include=a.yaml", "boundary.[0].velocity=[0, 0, 0]",
+                                    "sample.size.x=1", "boundary[0]name=b"});
+  INFO(all_lines(msgs));
+  // A name after an index needs its '.' ("boundary[0]name" is not boundary[0].name).
+  CHECK(any_contains(msgs,
+                     "--set boundary[0]name=b: expected KEY.PATH=VALUE with KEY.PATH like "
+                     "sample.size or boundary[0].velocity, found 'boundary[0]name'"));
+  CHECK(any_contains(msgs, "--set include=a.yaml: include: include is only allowed in deck files"));
+  CHECK(any_contains(msgs,
+                     "--set boundary.[0].velocity=[0, 0, 0]: expected KEY.PATH=VALUE with "
+                     "KEY.PATH like sample.size or boundary[0].velocity, found "
+                     "'boundary.[0].velocity'"));
+  CHECK(any_contains(msgs,
+                     "--set sample.size.x=1: sample.size: expected a map to set 'x' in, "
+                     "found a list of 3 items"));
+  CHECK(msgs.size() == 4);
+}
+
+TEST_CASE("a section or list item of the wrong type is one error, not missing keys too", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const auto beam = deck_errors(
+      write_file(dir, "beam.yaml", "sample: {size: [4 um, 4 um, 4 um], spacing: 1 um}\nbeam: 5\n")
+          .string());
+  INFO(all_lines(beam));
+  REQUIRE(beam.size() == 1);
+  CHECK(beam[0] == (dir / "beam.yaml").string() +
+                       ":2:7: beam: expected a map of keys (young_modulus, poisson_ratio, "
+                       "radius_ratio), found '5'");
+  const auto item =
+      deck_errors(write_file(dir, "item.yaml", std::string(kMinimal) + "boundary: [5]\n").string());
+  INFO(all_lines(item));
+  REQUIRE(item.size() == 1);
+  CHECK(item[0].find((dir / "item.yaml").string() +
+                     ":7:12: boundary[0]: expected a map of keys (name, region, face, ") == 0);
+  CHECK(item[0].find("), found '5'") != std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("integers: scientific notation up to 9e15, no trailing text", "[deck]") {
+  CHECK(load_minimal({"stop.max_steps=1e6"}).config.stop.max_steps == 1000000);
+  const auto msgs = minimal_errors({"stop.max_steps=1e16", "output.curve_every=12abc"});
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs,
+                     "--set stop.max_steps=1e16: stop.max_steps: expected an integer in "
+                     "[1, inf), found '1e16' (in scientific notation at most 9e15"));
+  CHECK(any_contains(msgs,
+                     "--set output.curve_every=12abc: output.curve_every: expected an "
+                     "integer in [1, inf), found '12abc'"));
+  CHECK(msgs.size() == 2);
+  // Digits beyond the 64-bit range: no hint to write the digits.
+  for (const char* big : {"9223372036854775808", "-9223372036854775809"}) {
+    const auto over = minimal_errors({std::string("stop.max_steps=") + big});
+    REQUIRE(over.size() == 1);
+    CHECK(over[0] == std::string("--set stop.max_steps=") + big +
+                         ": stop.max_steps: expected an integer in [1, inf), found '" + big +
+                         "' (beyond the whole numbers a deck can hold, -9223372036854775808 to "
+                         "9223372036854775807)");
+  }
+  CHECK(load_minimal({"stop.max_steps=9223372036854775807"}).config.stop.max_steps ==
+        9223372036854775807);
+}
+
+TEST_CASE("output.curves: a NAME pattern needs a name; an empty list is refused", "[deck]") {
+  const auto named = minimal_errors({"output.curves=[step, \"group_force:\"]"});
+  INFO(all_lines(named));
+  REQUIRE(named.size() == 1);
+  CHECK(any_contains(named, "output.curves[1]: expected one of: step, time, "));
+  CHECK(any_contains(named, ", found 'group_force:'"));
+  const auto empty = minimal_errors({"output.curves=[]"});
+  REQUIRE(empty.size() == 1);
+  CHECK(empty[0] ==
+        "--set output.curves=[]: output.curves: expected at least one column (e.g. "
+        "[step, time]), found an empty list");
+}
+
+TEST_CASE("a table with many bad rows reports the first 20", "[deck]") {
+  std::string rows = "sample.list.elements=[";
+  for (int i = 0; i < 25; ++i) rows += std::string(i ? ", " : "") + "[0, 0, 0, x]";
+  rows += "]";
+  const auto msgs = minimal_errors({rows});
+  CHECK(msgs.size() == 20);
+  CHECK(any_contains(msgs, "sample.list.elements[19][3]: expected a length (m), found 'x'"));
+  CHECK_FALSE(any_contains(msgs, "sample.list.elements[20]"));
+}
+
+TEST_CASE("mechanical test settings: cylinder, grips, required keys", "[deck]") {
+  const auto box = minimal_errors({"test.type=tensile", "test.grip_thickness=1 um"});
+  INFO(all_lines(box));
+  REQUIRE(box.size() == 1);
+  CHECK(box[0] ==
+        "--set test.type=tensile: sample.shape: contradictory settings: test.type tensile "
+        "needs a cylinder along x, found shape box");
+  const std::vector<std::string> cylinder = {"sample.shape=cylinder", "sample.radius=2 um",
+                                             "sample.length=4 um", "test.type=torsion"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), cylinder.begin(), cylinder.end());
+    return extra;
+  };
+  const auto meet = minimal_errors(with({"test.grip_thickness=2 um"}));
+  INFO(all_lines(meet));
+  REQUIRE(meet.size() == 1);
+  CHECK(meet[0] ==
+        "--set test.grip_thickness=2 um: test.grip_thickness: contradictory settings: "
+        "expected two grips thinner than half of sample.length (4e-06 m), found "
+        "2e-06 m each: no sample is left between them");
+  const auto no_grip = minimal_errors(with({}));
+  INFO(all_lines(no_grip));
+  CHECK(any_contains(no_grip,
+                     "--set test.type=torsion: test.grip_thickness: expected a length "
+                     "(m) in (0, inf) (required when test.type is torsion), found "
+                     "nothing"));
+  const auto no_rate = minimal_errors({"test.method=loading"});
+  INFO(all_lines(no_rate));
+  REQUIRE(no_rate.size() == 1);
+  CHECK(no_rate[0] ==
+        "--set test.method=loading: test.strain_rate: expected a rate (1/s) in "
+        "(0, inf) (required when test.method is loading), found nothing");
+}
+
+TEST_CASE("calibrate with neither step is refused", "[deck]") {
+  const auto msgs = minimal_errors({"calibrate.elastic=false"});
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0] ==
+        "--set calibrate.elastic=false: calibrate.elastic: contradictory settings: "
+        "calibrate.elastic and calibrate.failure are both false, nothing to "
+        "calibrate");
+  CHECK_FALSE(
+      load_minimal({"calibrate.elastic=false", "calibrate.failure=true"}).config.calibrate.elastic);
+}
+
+TEST_CASE("group names take letters, digits, '_' and '-' only", "[deck]") {
+  const DeckResult ok = load_minimal({"boundary=[{name: top-1_x, region: all}]"});
+  REQUIRE(ok.config.groups.size() == 1);
+  CHECK(ok.config.groups[0].name == "top-1_x");
+  const auto msgs = minimal_errors({"boundary=[{name: a b, region: all}]"});
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0] ==
+        "--set boundary=[{name: a b, region: all}]: boundary[0].name: expected a name "
+        "of letters, digits, '_' and '-' (it names CSV columns), found 'a b'");
+}
+
+TEST_CASE("unused damping, stop and failure settings are warned about", "[deck]") {
+  const DeckResult r = load_minimal(
+      {"integrator.beta=2", "stop.ruin_fraction=0.5", "failure.rankine_threshold=1 MPa"});
+  INFO(all_lines(r.warnings));
+  CHECK(r.warnings.size() == 3);
+  CHECK(any_contains(r.warnings,
+                     "--set integrator.beta=2: integrator.beta: has no effect: it is "
+                     "the beta damping's factor, and integrator.damping is none"));
+  CHECK(any_contains(r.warnings,
+                     "--set stop.ruin_fraction=0.5: stop.ruin_fraction: has no "
+                     "effect: it stops on the indenter's travel or load"));
+  CHECK(any_contains(r.warnings,
+                     "--set failure.rankine_threshold=1 MPa: "
+                     "failure.rankine_threshold: has no effect: failure.criterion "
+                     "is none (its default)"));
+  // An hcp lattice's third shell, sqrt(8/3) x the spacing.
+  const DeckResult hcp =
+      load_minimal({"sample.lattice=hcp", "sample.bond_cutoff=1.632993161855452"});
+  INFO(all_lines(hcp.warnings));
+  CHECK(any_contains(hcp.warnings,
+                     "sample.bond_cutoff: a cutoff of exactly a neighbour distance "
+                     "of the lattice (1.632993161855452 x the spacing)"));
+}
+
+TEST_CASE("resolved text quotes a title that YAML would read as null", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const DeckResult r =
+      load_deck(write_file(dir, "null.yaml", std::string(kMinimal) + "title: \"null\"\n").string());
+  CHECK(r.config.title == "null");
+  CHECK(r.resolved_text.find("title: \"null\"\n") != std::string::npos);
+  const DeckResult again = load_deck(write_file(dir, "again.yaml", r.resolved_text).string());
+  CHECK(again.config.title == "null");
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a key given in an include and in the deck is reported where the deck gives it",
+          "[deck]") {
+  const fs::path dir = scratch_dir();
+  write_file(dir, "frag.yaml", "colour: red\n");
+  const auto msgs =
+      deck_errors(write_file(dir, "deck.yaml",
+                             "include: [frag.yaml]\n" + std::string(kMinimal) + "colour: blue\n")
+                      .string());
+  INFO(all_lines(msgs));
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0].find((dir / "deck.yaml").string() + ":8:1: colour: unknown key") == 0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("units: signs, .INF and the g/cm3 spelling", "[deck]") {
+  auto si = [](const char* text, Dimension dim) {
+    const QuantityParse q = parse_quantity(text, dim);
+    INFO(text << ": " << q.error);
+    REQUIRE(q.ok);
+    return q.value;
+  };
+  CHECK(si("+2 um", Dimension::length) == 2e-6);
+  CHECK(si(".INF", Dimension::time) == kInfinity);
+  CHECK(si(".Inf", Dimension::time) == kInfinity);
+  CHECK(si("2.2 g/cm3", Dimension::density) == Approx(2200.0).epsilon(1e-15));
+  // An integer with a + sign is read as digits, beyond the range where a double holds them.
+  CHECK(load_minimal({"sample.seed=+9007199254740993"}).config.sample.seed == 9007199254740993u);
+}
+
+TEST_CASE("--set: blanks around the value, paths with a leading or trailing dot", "[deck]") {
+  CHECK(load_minimal({"indenter= {enabled: true}"}).config.indenter.enabled);
+  const auto msgs = minimal_errors({"sample.spacing.=1", ".sample.spacing=1"});
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs,
+                     "--set sample.spacing.=1: expected KEY.PATH=VALUE with KEY.PATH like "
+                     "sample.size or boundary[0].velocity, found 'sample.spacing.'"));
+  CHECK(any_contains(msgs,
+                     "--set .sample.spacing=1: expected KEY.PATH=VALUE with KEY.PATH like "
+                     "sample.size or boundary[0].velocity, found '.sample.spacing'"));
+  CHECK(msgs.size() == 2);
+}
+
+TEST_CASE("group keys: none is no face, fix takes z, velocity wants three", "[deck]") {
+  const DeckResult r = load_minimal({"boundary=[{name: g, region: all, fix: [x, z]}]"});
+  REQUIRE(r.config.groups.size() == 1);
+  CHECK(r.config.groups[0].fix_translation == std::array<bool, 3>{true, false, true});
+  const auto msgs =
+      minimal_errors({"boundary=[{name: g, region: face, face: none, thickness: 1 um}, "
+                      "{name: h, region: all, velocity: 5}]"});
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs,
+                     ": boundary[0].face: expected one of: -x, +x, -y, +y, -z, +z, found "
+                     "'none'"));
+  CHECK(any_contains(msgs,
+                     ": boundary[1].velocity: expected a list of 3 velocities (m/s), found "
+                     "'5'"));
+  CHECK(msgs.size() == 2);
+}
+
+TEST_CASE("an error about a key left at its default points at its section", "[deck]") {
+  const auto msgs = minimal_errors({"calibrate.radius_ratio_min=1.8"});
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0] ==
+        "--set calibrate.radius_ratio_min=1.8: calibrate.radius_ratio_max: "
+        "contradictory settings: expected radius_ratio_max > radius_ratio_min");
+}
+
+TEST_CASE("random sample: a bad element count is not also reported as missing", "[deck]") {
+  const auto msgs = minimal_errors({"sample.source=random", "sample.elements=0"});
+  INFO(all_lines(msgs));
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0] ==
+        "--set sample.elements=0: sample.elements: expected an integer in [1, inf), "
+        "found '0'");
+}
+
+TEST_CASE("quotes: a backslash ends single-quoted text; an unclosed quoted key is reported",
+          "[deck]") {
+  const fs::path dir = scratch_dir();
+  const DeckResult r = load_deck(
+      write_file(dir, "backslash.yaml", "title: 'dir\\'\n" + std::string(kMinimal)).string());
+  CHECK(r.config.title == "dir\\");
+  const auto msgs =
+      deck_errors(write_file(dir, "key.yaml", std::string(kMinimal) + "\"colour: 1\n").string());
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs, (dir / "key.yaml").string() +
+                               ":7:1: expected a closing \" for the quoted text that starts "
+                               "here, found the end of the file"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("an unknown key two insertions away still gets a suggestion", "[deck]") {
+  const auto msgs = minimal_errors({"sample.spcng=1"});
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0] == "--set sample.spcng=1: sample.spcng: unknown key (did you mean 'spacing'?)");
+}
+
+TEST_CASE("list samples: cylinder keys, beams of a bad table, radius rows by deck index",
+          "[deck]") {
+  const auto cyl = minimal_errors({"sample.source=list", "sample.shape=cylinder",
+                                   "sample.length=4 um", "sample.list.elements=[[0, 0, 0, 1 um]]"});
+  INFO(all_lines(cyl));
+  CHECK(any_contains(cyl,
+                     "--set sample.source=list: sample.radius: expected a length (m) in "
+                     "(0, inf) (required when sample.source is list), found nothing"));
+  // A bad row: the beams are not checked against the rows that did read.
+  const auto beams = minimal_errors({"sample.source=list",
+                                     "sample.list.elements=[[0, 0, 0, 1 um], [x, 0, 0, 1 um]]",
+                                     "sample.list.beams=[[0, 1]]"});
+  INFO(all_lines(beams));
+  REQUIRE(beams.size() == 1);
+  CHECK(any_contains(beams, ": sample.list.elements[1][0]: expected a length (m), found 'x'"));
+  // A radius error names the row by its index in the deck, not among the rows kept.
+  const auto radius = minimal_errors({"sample.list.elements=[[x, 0, 0, 1 um], [0, 0, 0, 0]]"});
+  INFO(all_lines(radius));
+  CHECK(any_contains(radius, ": sample.list.elements[1][3]: expected a radius > 0, found 0"));
+  CHECK(radius.size() == 2);
+}
+
+TEST_CASE("output.curves naming a group when none is declared says so", "[deck]") {
+  const auto msgs = minimal_errors({"output.curves=[step, \"group_force:x\"]"});
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0] ==
+        "--set output.curves=[step, \"group_force:x\"]: output.curves[1]: expected a "
+        "declared boundary group name after 'group_force:' (no groups declared), "
+        "found 'x'");
+}
+
+TEST_CASE("schema text names required and unset defaults and the vec3 type", "[deck]") {
+  const std::string text = schema_text();
+  CHECK(text.find("\nbeam.young_modulus\n    type: number, pressure, unit Pa\n"
+                  "    default: (required)\n") != std::string::npos);
+  CHECK(text.find("\nsample.radius\n    type: number, length, unit m\n    default: (none)\n") !=
+        std::string::npos);
+  CHECK(text.find("\nsample.size\n    type: vec3, length, unit m\n") != std::string::npos);
+}
+
+TEST_CASE("an empty deck file is an empty map: its required keys are missing", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const fs::path p = write_file(dir, "empty.yaml", "# nothing here\n");
+  const auto msgs = deck_errors(p.string());
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs, p.string() + ":1:1: beam.young_modulus: missing required key"));
+  CHECK_FALSE(any_contains(msgs, "top level"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a key set with --set over the deck's is reported at the --set", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const fs::path p = write_file(dir, "colour.yaml", std::string(kMinimal) + "colour: red\n");
+  const auto msgs = deck_errors(p.string(), {"colour=blue"});
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0].find("--set colour=blue: colour: unknown key; expected one of: title, ") == 0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a --set value whose quoted text runs to its end is an error", "[deck]") {
+  // With or without a line break after it (yaml-cpp fails without one, and the text was kept
+  // as written, quote included); the value is shown on one line.
+  const auto msgs = minimal_errors({"title=\"abc\n", "sample.seed='7", "beam.radius_ratio=0.5"});
+  INFO(all_lines(msgs));
+  REQUIRE(msgs.size() == 2);
+  CHECK(msgs[0] ==
+        "--set title=\"abc\\n: title: expected a closing \" for the quoted text that "
+        "starts the value, found the end of the value");
+  CHECK(msgs[1] ==
+        "--set sample.seed='7: sample.seed: expected a closing ' for the quoted text "
+        "that starts the value, found the end of the value");
+  // Closed quotes, escaped ones inside, are values.
+  CHECK(load_minimal({"title='it''s'"}).config.title == "it's");
+  CHECK(load_minimal({"title=\"a \\\"b\\\"\""}).config.title == "a \"b\"");
+}
+
+TEST_CASE("two includes may share a fragment; empty sections and lists are left out", "[deck]") {
+  const fs::path dir = scratch_dir();
+  write_file(dir, "leaf.yaml", "material: {poisson_ratio: 0.2}\n");
+  write_file(dir, "common.yaml", "include: [leaf.yaml]\nmaterial: {density: 2500}\n");
+  write_file(dir, "a.yaml", "include: [common.yaml]\nbeam: {young_modulus: 1 GPa}\n");
+  write_file(dir, "b.yaml", "include: [common.yaml]\nbeam: {radius_ratio: 0.4}\n");
+  const DeckResult r =
+      load_deck(write_file(dir, "deck.yaml",
+                           "include: [a.yaml, b.yaml]\nsample: {size: [1, 1, 1], spacing: 0.1}\n"
+                           "boundary:\nindenter:\n")
+                    .string());
+  CHECK(r.config.material.density == 2500.0);
+  CHECK(r.config.material.poisson_ratio == 0.2);
+  CHECK(r.config.beam.young_modulus == 1e9);
+  CHECK(r.config.beam.radius_ratio == 0.4);
+  CHECK(r.config.groups.empty());
+  CHECK_FALSE(r.config.indenter.enabled);
+  fs::remove_all(dir);
 }
