@@ -53,6 +53,14 @@ std::vector<std::string> deck_errors(const std::string& path,
   return {};
 }
 
+// The SI value of a quantity that must parse.
+double si(const char* text, Dimension dim) {
+  const QuantityParse q = parse_quantity(text, dim);
+  INFO(text << ": " << q.error);
+  REQUIRE(q.ok);
+  return q.value;
+}
+
 bool any_contains(const std::vector<std::string>& msgs, const std::string& part) {
   for (const auto& m : msgs)
     if (m.find(part) != std::string::npos) return true;
@@ -177,12 +185,6 @@ void require_same(const RunConfig& a, const RunConfig& b) {
 }  // namespace
 
 TEST_CASE("units convert deck quantities to SI", "[deck]") {
-  auto si = [](const char* text, Dimension dim) {
-    const QuantityParse q = parse_quantity(text, dim);
-    INFO(text << ": " << q.error);
-    REQUIRE(q.ok);
-    return q.value;
-  };
   CHECK(si("72.5 GPa", Dimension::pressure) == 72.5e9);
   CHECK(si("64 MPa", Dimension::pressure) == 64e6);
   CHECK(si("10 um", Dimension::length) == 1e-5);
@@ -614,12 +616,6 @@ std::string all_lines(const std::vector<std::string>& msgs) {
 }  // namespace
 
 TEST_CASE("units: prefixes and spellings the shipped decks do not use convert exactly", "[deck]") {
-  auto si = [](const char* text, Dimension dim) {
-    const QuantityParse q = parse_quantity(text, dim);
-    INFO(text << ": " << q.error);
-    REQUIRE(q.ok);
-    return q.value;
-  };
   CHECK(si("2 km", Dimension::length) == 2000.0);
   CHECK(si("3 kN", Dimension::force) == 3000.0);
   CHECK(si("0.1 TPa", Dimension::pressure) == 1e11);
@@ -976,12 +972,6 @@ TEST_CASE("a key given in an include and in the deck is reported where the deck 
 }
 
 TEST_CASE("units: signs, .INF and the g/cm3 spelling", "[deck]") {
-  auto si = [](const char* text, Dimension dim) {
-    const QuantityParse q = parse_quantity(text, dim);
-    INFO(text << ": " << q.error);
-    REQUIRE(q.ok);
-    return q.value;
-  };
   CHECK(si("+2 um", Dimension::length) == 2e-6);
   CHECK(si(".INF", Dimension::time) == kInfinity);
   CHECK(si(".Inf", Dimension::time) == kInfinity);

@@ -36,6 +36,17 @@ using namespace granosim;
 
 namespace {
 
+// f() must throw an E whose message contains `part`.
+template <class E = UserError, class F>
+void check_throws(F&& f, const std::string& part) {
+  try {
+    f();
+    FAIL("no error (expected one containing: " << part << ")");
+  } catch (const E& e) {
+    CHECK_THAT(e.what(), Catch::Contains(part));
+  }
+}
+
 // A fresh directory per test case, removed at the end.
 struct TempDir {
   fs::path path;
@@ -181,12 +192,7 @@ TEST_CASE("CSV writer: header and rows round trip, flushed per row", "[output]")
     std::ofstream bad(dir.file("bad.csv"));
     bad << "a_m,b_s\n1,2\n3,x\n";
   }
-  try {
-    read_csv(dir.file("bad.csv"), cols);
-    FAIL("no error");
-  } catch (const UserError& e) {
-    CHECK_THAT(e.what(), Catch::Contains("bad.csv:3"));
-  }
+  check_throws([&] { read_csv(dir.file("bad.csv"), cols); }, "bad.csv:3");
 }
 
 TEST_CASE("HDF5 fields: two snapshots read back with the C API, XDMF sidecar", "[output]") {
@@ -367,12 +373,8 @@ TEST_CASE("HDF5 fields: large deck text, unwritable directory", "[output]") {
   fs::create_directories(dir.path / "ro");
   fs::permissions(dir.path / "ro", fs::perms::owner_read | fs::perms::owner_exec);
   if (::geteuid() != 0) {
-    try {
-      FieldWriter w((dir.path / "ro").string(), "", 1);
-      FAIL("no error");
-    } catch (const UserError& e) {
-      CHECK_THAT(e.what(), Catch::Contains("fields.h5: cannot write"));
-    }
+    check_throws([&] { FieldWriter w((dir.path / "ro").string(), "", 1); },
+                 "fields.h5: cannot write");
   }
   fs::permissions(dir.path / "ro", fs::perms::owner_all);
 }
@@ -415,6 +417,13 @@ std::vector<BeamRef> stress_free_refs(const Sample& s, const std::vector<Quat>& 
                            qi.conjugate() * p, qj.conjugate() * p});
   }
   return refs;
+}
+
+// `s` saved with stress-free references (identity frames) as the file `name` in `dir`.
+std::string saved_sample(const TempDir& dir, const Sample& s, const std::string& name) {
+  const std::string path = dir.file(name);
+  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  return path;
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -737,12 +746,7 @@ TEST_CASE("Sample file: missing or corrupt files are user errors naming the path
     const std::string p = dir.file("trunc.h5");
     fs::copy_file(good, p);
     fs::resize_file(p, fs::file_size(p) / 2);
-    try {
-      load_sample(p);
-      FAIL("no error");
-    } catch (const UserError& e) {
-      CHECK_THAT(e.what(), Catch::Contains(p));
-    }
+    check_throws([&] { load_sample(p); }, p);
   }
 }
 
@@ -827,12 +831,11 @@ TEST_CASE("CSV writer: the header is on disk at once, batched rows after flush()
   // A moved writer keeps its file and its row count (the next row is row 3).
   CsvWriter moved(std::move(w));
   CHECK(moved.rows_written() == 2);
-  try {
-    moved.row({3.0, std::numeric_limits<double>::infinity(), 9.0});
-    FAIL("no error");
-  } catch (const NumericalError& e) {
-    CHECK_THAT(e.what(), Catch::Contains("in column force_N of " + path + ", row 3:"));
-  }
+  check_throws<NumericalError>(
+      [&] {
+        moved.row({3.0, std::numeric_limits<double>::infinity(), 9.0});
+      },
+      "in column force_N of " + path + ", row 3:");
   // Column names a CSV reader would split or quote are refused.
   for (const char* bad : {"a\"b", "a,b", "", "a\nb"})
     CHECK_THROWS_AS(CsvWriter(dir.file("bad.csv"), {"ok", bad}), InternalError);
@@ -844,12 +847,8 @@ TEST_CASE("read_csv: a leading plus sign, short rows named", "[output]") {
   std::vector<std::string> cols;
   CHECK(read_csv(dir.file("plus.csv"), cols) == std::vector<std::vector<double>>{{1.5, -2.0}});
   write_text(dir.file("short.csv"), "a,b,c\n1,2,3\n4,5\n");
-  try {
-    read_csv(dir.file("short.csv"), cols);
-    FAIL("no error");
-  } catch (const UserError& e) {
-    CHECK_THAT(e.what(), Catch::Contains("short.csv:3: 2 values, header has 3 columns"));
-  }
+  check_throws([&] { read_csv(dir.file("short.csv"), cols); },
+               "short.csv:3: 2 values, header has 3 columns");
 }
 
 TEST_CASE("Summary: strings quoted, double lists in flow style, exponents kept", "[output]") {
@@ -1176,8 +1175,7 @@ TEST_CASE("Sample file: every bad beam reference, shape and report value is name
 TEST_CASE("Sample file: units of every dataset; the histograms are formed again", "[output]") {
   TempDir dir("sample_units");
   const Sample s = small_sample();
-  const std::string path = dir.file("s.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "s.h5");
   {
     H5 f{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
     REQUIRE(f.id >= 0);
@@ -1228,8 +1226,7 @@ RunOptions quiet_into(const TempDir& dir, const std::string& sub) {
 TEST_CASE("Runner: summary.yaml and the distribution CSVs hold the sample's report", "[output]") {
   TempDir dir("runner_report");
   const Sample s = small_sample();
-  const std::string path = dir.file("in.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
   const SampleReport r = load_sample(opt.out_dir + "/sample.h5").report;
@@ -1295,8 +1292,7 @@ TEST_CASE(
     "[output]") {
   TempDir dir("runner_clear");
   const Sample s = small_sample();
-  const std::string path = dir.file("in.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "in.h5");
   const RunConfig c = file_config(path);
 
   // A link where a run writes a file (to a file, or dangling) is refused, nothing written
@@ -1306,21 +1302,12 @@ TEST_CASE(
   write_text(dir.file("target.csv"), "kept\n");
   fs::create_symlink(dir.file("target.csv"), opt.out_dir + "/curves.csv");
   fs::create_symlink(dir.file("nowhere.yaml"), opt.out_dir + "/summary.yaml");
-  try {
-    run_config(c, "audit.yaml", opt);
-    FAIL("no error");
-  } catch (const UserError& e) {
-    CHECK_THAT(e.what(), Catch::Contains("curves.csv: exists and is not a regular file (a link)"));
-  }
+  check_throws([&] { run_config(c, "audit.yaml", opt); },
+               "curves.csv: exists and is not a regular file (a link)");
   CHECK(slurp(dir.file("target.csv")) == "kept\n");
   fs::remove(opt.out_dir + "/curves.csv");
-  try {
-    run_config(c, "audit.yaml", opt);
-    FAIL("no error");
-  } catch (const UserError& e) {
-    CHECK_THAT(e.what(),
-               Catch::Contains("summary.yaml: exists and is not a regular file (a link)"));
-  }
+  check_throws([&] { run_config(c, "audit.yaml", opt); },
+               "summary.yaml: exists and is not a regular file (a link)");
   CHECK(!fs::exists(dir.file("nowhere.yaml")));
 
   // The names summary.yaml and fields.xmf are written under before their rename: a
@@ -1341,13 +1328,8 @@ TEST_CASE(
     INFO(tmp);
     const std::string blocked = o2.out_dir + "/" + tmp;
     fs::create_directories(blocked);
-    try {
-      run_config(with_fields, "audit.yaml", o2);
-      FAIL("no error");
-    } catch (const UserError& e) {
-      CHECK_THAT(e.what(), Catch::Contains(std::string(tmp) +
-                                           ": exists and is not a regular file (a directory)"));
-    }
+    check_throws([&] { run_config(with_fields, "audit.yaml", o2); },
+                 std::string(tmp) + ": exists and is not a regular file (a directory)");
     CHECK(fs::is_directory(blocked));                 // not removed
     CHECK(fs::exists(o2.out_dir + "/summary.yaml"));  // nothing removed
     CHECK(fs::exists(o2.out_dir + "/curves.csv"));
@@ -1358,13 +1340,8 @@ TEST_CASE(
   }
   // granosim sample writes sample.h5 under sample.h5.tmp first.
   fs::create_directories(o2.out_dir + "/sample.h5.tmp");
-  try {
-    sample_config(c, "audit.yaml", o2);
-    FAIL("no error");
-  } catch (const UserError& e) {
-    CHECK_THAT(e.what(),
-               Catch::Contains("sample.h5.tmp: exists and is not a regular file (a directory)"));
-  }
+  check_throws([&] { sample_config(c, "audit.yaml", o2); },
+               "sample.h5.tmp: exists and is not a regular file (a directory)");
   CHECK(fs::exists(o2.out_dir + "/summary.yaml"));
   CHECK_FALSE(fs::exists(o2.out_dir + "/sample.h5"));
 }
@@ -1399,18 +1376,12 @@ TEST_CASE(
     "[output]") {
   TempDir dir("runner_sample_dir");
   const Sample s = small_sample();
-  const std::string path = dir.file("in.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   fs::create_directories(opt.out_dir + "/sample.h5/inside");
   write_text(opt.out_dir + "/summary.yaml", "earlier\n");
-  try {
-    sample_config(file_config(path), "audit.yaml", opt);
-    FAIL("no error");
-  } catch (const UserError& e) {
-    CHECK_THAT(e.what(),
-               Catch::Contains("sample.h5: exists and is not a regular file (a directory)"));
-  }
+  check_throws([&] { sample_config(file_config(path), "audit.yaml", opt); },
+               "sample.h5: exists and is not a regular file (a directory)");
   CHECK(slurp(opt.out_dir + "/summary.yaml") == "earlier\n");
 
   // With a criterion: the figures of the three break modes, and no other.
@@ -1448,8 +1419,7 @@ TEST_CASE("Sample file: a bond joined again is named at its later row, in a long
   for (Index i = 0; i + 1 < 17; ++i) s.bonds.push_back({i, i + 1});
   s.bonds.push_back({3, 2});  // row 16: the pair of row 2 again
   compute_report(s);
-  const std::string path = dir.file("dup.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "dup.h5");
   expect_user_error(path, "dataset 'bonds' row 16: elements 2 and 3 are joined again (also row 2)");
 }
 
@@ -1466,8 +1436,7 @@ TEST_CASE("Runner: the last radius bin ends at the largest radius exactly", "[ou
   s.radius = {lo, 0.5 * (lo + hi), hi};
   s.bonds = {{0, 1}, {1, 2}};
   compute_report(s);
-  const std::string path = dir.file("in.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
   std::vector<std::string> cols;
@@ -1483,8 +1452,7 @@ TEST_CASE(
     "[output]") {
   TempDir dir("runner_dirs");
   const Sample s = small_sample();
-  const std::string path = dir.file("in.h5");
-  save_sample(path, s, stress_free_refs(s, {}), {}, "", 1);
+  const std::string path = saved_sample(dir, s, "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
   std::vector<std::string> cols;
