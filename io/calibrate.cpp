@@ -211,6 +211,10 @@ void check_target(const fs::path& p, bool directory, const std::string& key) {
   if (directory ? fs::exists(p, ec) && !fs::is_directory(p, ec) : fs::is_directory(p, ec))
     throw UserError(key + ": '" + p.string() + "' exists and is " +
                     (directory ? "not a directory" : "a directory; expected a file path"));
+  // A file is written under its name + ".tmp" first, then renamed.
+  if (!directory && fs::is_directory(p.string() + ".tmp", ec))
+    throw UserError(key + ": '" + p.string() + ".tmp' (where the file is written before its " +
+                    "rename) exists and is a directory; remove it");
   fs::path a = directory ? p : p.parent_path();
   if (a.empty()) a = ".";
   while (!fs::exists(a, ec) && a.has_parent_path() && a.parent_path() != a) a = a.parent_path();
@@ -268,7 +272,7 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   const std::string frag = cb.output.empty() ? (fs::path(dir) / "material.yaml").string()
                                              : cb.output;
   check_target(dir, true, "--out");
-  if (!cb.output.empty()) check_target(frag, false, "calibrate.output");
+  check_target(frag, false, cb.output.empty() ? "--out" : "calibrate.output");
   Calibrator cal(config, dir, opt.quiet);
 
   // Steps 1–2, or the deck's beam parameters as they are (calibrate.elastic: false).

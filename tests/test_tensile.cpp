@@ -309,6 +309,32 @@ TEST_CASE("tensile: calibrate and run reject impossible requests with exit code 
     }
     fs::remove(blocker);
   }
+  SECTION("a directory where the fragment is written first, or at the default fragment") {
+    // The fragment goes to its name + ".tmp" and is then renamed: a directory there would
+    // stop the command only after the tensile runs. So would a directory at the default
+    // fragment, out/material.yaml.
+    const std::string out = scratch("frag_tmp");
+    const std::string frag = scratch("frag_tmp_target") + ".yaml";
+    fs::create_directories(frag + ".tmp");
+    const Cli r = calibrate_small("--set calibrate.output=" + frag + " --threads 1", out);
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("calibrate.output: '" + frag +
+                                         ".tmp' (where the file is written before its rename) "
+                                         "exists and is a directory"));
+    CHECK_THAT(r.output, !Catch::Contains("building sample"));
+    CHECK(fs::is_directory(frag + ".tmp"));
+    fs::remove(frag + ".tmp");
+    const std::string out2 = scratch("frag_default");
+    fs::create_directories(out2 + "/material.yaml");
+    const Cli d = calibrate_small("--threads 1", out2);
+    INFO(d.output);
+    CHECK(d.code == 2);
+    CHECK_THAT(d.output, Catch::Contains("--out: '" + out2 +
+                                         "/material.yaml' exists and is a "
+                                         "directory; expected a file path"));
+    CHECK_THAT(d.output, !Catch::Contains("building sample"));
+  }
   SECTION("sample too small for transferable parameters") {
     const std::string out = scratch("small");
     const Cli r =
