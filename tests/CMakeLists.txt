@@ -11,4 +11,7 @@ target_compile_definitions(granosim_tests PRIVATE
   GRANOSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GRANOSIM_BINARY="$<TARGET_FILE:granosim>")
 add_dependencies(granosim_tests granosim)
-catch_discover_tests(granosim_tests PROPERTIES TIMEOUT 600)
+# --warn NoTests: a CTest entry whose name matches no test case fails instead of passing
+# with nothing run (a ';' in a test name splits it into two such entries; a name starting
+# with '-' reads as an option).
+catch_discover_tests(granosim_tests EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)

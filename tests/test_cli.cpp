@@ -88,7 +88,7 @@ TEST_CASE("cli: bad command line and missing deck exit with code 2", "[cli]") {
   CHECK_THAT(s.output, Catch::Contains("furlong"));
 }
 
-TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary; fields read back", "[cli][output]") {
+TEST_CASE("cli: run writes CSV, HDF5 + XDMF and summary, fields read back", "[cli][output]") {
   const std::string out = scratch("outputs");
   auto r = run_cli("run " + kSource +
                    "/decks/bar_pull.yaml --quiet --set stop.max_steps=600 "
@@ -501,7 +501,7 @@ TEST_CASE("cli: a blow-up between two guard checks writes no curve row or snapsh
 
 // An explicit list sample (paper-free small cases): its shape gives the volume fraction and
 // so the element density. A shape too small for the elements is a deck error, not a run.
-TEST_CASE("cli: a list sample runs; a shape smaller than its elements is refused",
+TEST_CASE("cli: a list sample runs, a shape smaller than its elements is refused",
           "[cli][sample]") {
   const std::string dir = scratch("list_sample");
   fs::create_directories(dir);

@@ -335,7 +335,7 @@ TEST_CASE("overrides given with --set win over the deck and its includes", "[dec
   CHECK(msgs.size() == 6);
 }
 
-TEST_CASE("later includes win over earlier ones; --set can add sections", "[deck]") {
+TEST_CASE("later includes win over earlier ones, --set can add sections", "[deck]") {
   const fs::path dir = scratch_dir();
   fs::create_directories(dir / "frag");
   write_file(dir / "frag", "a.yaml", "beam: {young_modulus: 1 GPa, radius_ratio: 0.1}\n");
@@ -500,7 +500,7 @@ TEST_CASE("settings without effect are warned about, at their place", "[deck]") 
   CHECK(ok.warnings.empty());
 }
 
-TEST_CASE("quoted text with escaped quotes is closed; an unclosed one is an error", "[deck]") {
+TEST_CASE("quoted text with escaped quotes is closed, an unclosed one is an error", "[deck]") {
   const fs::path dir = scratch_dir();
   // Escaped quotes inside (\" and '') do not close the text; a quote in a comment after it
   // is not read as the closing one.
@@ -675,7 +675,7 @@ TEST_CASE("key table ranges hold at their ends", "[deck]") {
                      "boundary[0].release_time: expected a time (s) in [0, inf], found '-.inf'"));
 }
 
-TEST_CASE("failure.contact_loads defaults to true; booleans take on and off", "[deck]") {
+TEST_CASE("failure.contact_loads defaults to true, booleans take on and off", "[deck]") {
   CHECK(load_minimal({}).config.failure.contact_loads);
   for (const char* off : {"off", "Off", "OFF", "no", "false"}) {
     INFO(off);
@@ -780,7 +780,8 @@ TEST_CASE("include: a single path, bad entries, a fragment that is no map, a dir
   fs::remove_all(dir);
 }
 
-TEST_CASE("--set: no include, no empty segment before an index, no key inside a value", "[deck]") {
+TEST_CASE("set overrides: no include, no empty segment before an index, no key inside a value",
+          "[deck]") {
   const auto msgs = minimal_errors({"include=a.yaml", "boundary.[0].velocity=[0, 0, 0]",
                                     "sample.size.x=1", "boundary[0]name=b"});
   INFO(all_lines(msgs));
@@ -843,7 +844,7 @@ TEST_CASE("integers: scientific notation up to 9e15, no trailing text", "[deck]"
         9223372036854775807);
 }
 
-TEST_CASE("output.curves: a NAME pattern needs a name; an empty list is refused", "[deck]") {
+TEST_CASE("output.curves: a NAME pattern needs a name, an empty list is refused", "[deck]") {
   const auto named = minimal_errors({"output.curves=[step, \"group_force:\"]"});
   INFO(all_lines(named));
   REQUIRE(named.size() == 1);
@@ -980,7 +981,8 @@ TEST_CASE("units: signs, .INF and the g/cm3 spelling", "[deck]") {
   CHECK(load_minimal({"sample.seed=+9007199254740993"}).config.sample.seed == 9007199254740993u);
 }
 
-TEST_CASE("--set: blanks around the value, paths with a leading or trailing dot", "[deck]") {
+TEST_CASE("set overrides: blanks around the value, paths with a leading or trailing dot",
+          "[deck]") {
   CHECK(load_minimal({"indenter= {enabled: true}"}).config.indenter.enabled);
   const auto msgs = minimal_errors({"sample.spacing.=1", ".sample.spacing=1"});
   INFO(all_lines(msgs));
@@ -1027,7 +1029,7 @@ TEST_CASE("random sample: a bad element count is not also reported as missing", 
         "found '0'");
 }
 
-TEST_CASE("quotes: a backslash ends single-quoted text; an unclosed quoted key is reported",
+TEST_CASE("quotes: a backslash ends single-quoted text, an unclosed quoted key is reported",
           "[deck]") {
   const fs::path dir = scratch_dir();
   const DeckResult r = load_deck(
@@ -1124,7 +1126,7 @@ TEST_CASE("a --set value whose quoted text runs to its end is an error", "[deck]
   CHECK(load_minimal({"title=\"a \\\"b\\\"\""}).config.title == "a \"b\"");
 }
 
-TEST_CASE("two includes may share a fragment; empty sections and lists are left out", "[deck]") {
+TEST_CASE("two includes may share a fragment, empty sections and lists are left out", "[deck]") {
   const fs::path dir = scratch_dir();
   write_file(dir, "leaf.yaml", "material: {poisson_ratio: 0.2}\n");
   write_file(dir, "common.yaml", "include: [leaf.yaml]\nmaterial: {density: 2500}\n");

@@ -875,7 +875,7 @@ TEST_CASE("Summary: strings quoted, double lists in flow style, exponents kept",
   CHECK(fs::is_directory(dir.path / "taken" / "inside"));
 }
 
-TEST_CASE("HDF5 fields: XDMF types, precisions and centres; events and units", "[output]") {
+TEST_CASE("HDF5 fields: XDMF types, precisions and centres, events and units", "[output]") {
   TempDir dir("fields_xmf");
   Elements el;
   Beams beams;
@@ -1172,7 +1172,7 @@ TEST_CASE("Sample file: every bad beam reference, shape and report value is name
   expect_user_error(dir.file("dir.h5"), "is a directory, not a sample file");
 }
 
-TEST_CASE("Sample file: units of every dataset; the histograms are formed again", "[output]") {
+TEST_CASE("Sample file: units of every dataset, the histograms are formed again", "[output]") {
   TempDir dir("sample_units");
   const Sample s = small_sample();
   const std::string path = saved_sample(dir, s, "s.h5");
@@ -1346,7 +1346,7 @@ TEST_CASE(
   CHECK_FALSE(fs::exists(o2.out_dir + "/sample.h5"));
 }
 
-TEST_CASE("CSV: large negative whole numbers; blank and CRLF lines read", "[output]") {
+TEST_CASE("CSV: large negative whole numbers, blank and CRLF lines read", "[output]") {
   // Magnitude, not value, decides the plain-digit form: -1e20 is as long as 1e20.
   CHECK(format_double(-1e20) == "-1e+20");
   CHECK(format_double(-1e15) == "-1e+15");
@@ -1371,7 +1371,7 @@ TEST_CASE("Sample file: a save that cannot rename leaves no temporary file", "[o
 }
 
 TEST_CASE(
-    "Runner: granosim sample refuses a directory sample.h5 before removing anything; "
+    "Runner: granosim sample refuses a directory sample.h5 before removing anything, "
     "failure figures",
     "[output]") {
   TempDir dir("runner_sample_dir");
@@ -1447,7 +1447,7 @@ TEST_CASE("Runner: the last radius bin ends at the largest radius exactly", "[ou
 }
 
 TEST_CASE(
-    "Runner: the direction histogram's bin edges; criteria keys of a sample without a "
+    "Runner: the direction histogram's bin edges, criteria keys of a sample without a "
     "target",
     "[output]") {
   TempDir dir("runner_dirs");
@@ -1476,7 +1476,7 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "HDF5 fields: an XDMF sidecar that cannot be renamed leaves no temporary file; "
+    "HDF5 fields: an XDMF sidecar that cannot be renamed leaves no temporary file, "
     "an empty sample file is refused",
     "[output]") {
   TempDir dir("fields_xmf_fail");
