@@ -459,8 +459,6 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
     return;
   }
 
-  // The value is YAML ("[0, -1 m/s, 0]", "{enabled: true}"); text that YAML reads as something
-  // else than intended ("run: two") or cannot read stays a plain string.
   // A value that opens a quote and never closes it is a typo, not text that starts with a
   // quote (yaml-cpp fails on it, and such text would be kept as written).
   if (!value.empty() && (value.front() == '"' || value.front() == '\'') &&
@@ -470,6 +468,8 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
               " for the quoted text that starts the value, found the end of the value");
     return;
   }
+  // The value is YAML ("[0, -1 m/s, 0]", "{enabled: true}"); text that YAML reads as something
+  // else than intended ("run: two") or cannot read stays a plain string.
   Tree v;
   try {
     v = convert(YAML::Load(value), s.file, s, key, e, &value);
