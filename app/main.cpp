@@ -112,6 +112,18 @@ int dispatch(int argc, char** argv) {
   return granosim::run_config(deck.config, a.deck, a.opt);
 }
 
+// What was printed must have reached its destination (a full disk, a closed pipe). A write
+// that failed at an earlier flush (the run header, calibrate's progress lines) leaves the
+// stream's error flag set, so the flag is checked as well as this last flush. A failure is
+// said on stderr; it turns success into exit code 2 and leaves another code as it is.
+int finish(int code) {
+  std::cout.flush();
+  const bool flushed = static_cast<bool>(std::cout) && std::fflush(stdout) == 0;
+  if (flushed && !std::ferror(stdout)) return code;
+  std::cerr << "granosim: error: cannot write to standard output\n";
+  return code == 0 ? 2 : code;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -128,28 +140,21 @@ int main(int argc, char** argv) {
     execv("/proc/self/exe", argv);  // returns only on failure: go on with libgomp's defaults
   }
   try {
-    const int code = dispatch(argc, argv);
-    // What was printed must have reached its destination (a full disk, a closed pipe).
-    std::cout.flush();
-    if (!std::cout || std::fflush(stdout) != 0) {
-      std::cerr << "granosim: error: cannot write to standard output\n";
-      return code == 0 ? 2 : code;
-    }
-    return code;
+    return finish(dispatch(argc, argv));
   } catch (const granosim::UserError& e) {
     std::cerr << "granosim: error: " << e.what() << "\n";
-    return 2;
+    return finish(2);
   } catch (const granosim::NumericalError& e) {
     std::cerr << "granosim: numerical failure: " << e.what() << "\n";
-    return 3;
+    return finish(3);
   } catch (const std::bad_alloc&) {
     // Before the output directory exists (everything that reads or builds the input comes
     // first), so nothing is half-written.
     std::cerr << "granosim: error: out of memory: the input needs more memory than this process "
                  "can have (fewer elements, or a machine with more memory)\n";
-    return 2;
+    return finish(2);
   } catch (const std::exception& e) {
     std::cerr << "granosim: " << e.what() << "\n";
-    return 1;
+    return finish(1);
   }
 }

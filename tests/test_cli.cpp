@@ -562,6 +562,19 @@ TEST_CASE("cli: a failed write to standard output and a thread limit are reporte
       granosim::test::run_shell("( " + std::string(GRANOSIM_BINARY) + " schema > /dev/full ) ");
   CHECK(full.code == 2);
   CHECK_THAT(full.output, Catch::Contains("cannot write to standard output"));
+  // A write that failed at an earlier flush (the run header is flushed before the time loop)
+  // is reported too, and a failure's own exit code is kept: a time step 5 x the stability
+  // limit blows up (exit 3).
+  const std::string blown = scratch("full_blowup");
+  const auto early = granosim::test::run_shell(
+      "( " + std::string(GRANOSIM_BINARY) + " run " + kSource +
+      "/decks/bar_pull.yaml --quiet --set 'integrator.time_step=2 ns' --set stop.max_steps=5000"
+      " --set output.fields=false --out " +
+      blown + " > /dev/full ) ");
+  INFO(early.output);
+  CHECK(early.code == 3);
+  CHECK_THAT(early.output, Catch::Contains("numerical instability"));
+  CHECK_THAT(early.output, Catch::Contains("cannot write to standard output"));
   // The threads a run gets, not the ones it asked for.
   const std::string out = scratch("thread_limit");
   const auto r = granosim::test::run_shell("OMP_THREAD_LIMIT=1 " + std::string(GRANOSIM_BINARY) +
@@ -838,4 +851,25 @@ TEST_CASE("cli: a sample larger than this machine's memory is refused before it 
                Catch::Contains("GB of memory (1 kB each at the least), this machine has"));
     CHECK_FALSE(fs::exists(out));
   }
+}
+
+// app/main.cpp: check prints the resolved deck and the deck's warnings; --threads takes 1024
+// (the top of its range).
+TEST_CASE("cli: check prints the deck and its warnings, --threads takes 1024", "[cli]") {
+  const std::string deck = kSource + "/decks/bar_pull.yaml";
+  const auto check = run_cli("check " + deck + " --set stop.max_travel=1e-6");
+  INFO(check.output);
+  CHECK(check.code == 0);
+  CHECK_THAT(check.output, Catch::Contains("beam:") && Catch::Contains("young_modulus:"));
+  CHECK_THAT(check.output, Catch::Contains("granosim: warning: ") &&
+                               Catch::Contains("stop.max_travel: has no effect"));
+  const std::string out = scratch("threads_1024");
+  const auto top = granosim::test::run_shell("OMP_THREAD_LIMIT=1 " + std::string(GRANOSIM_BINARY) +
+                                             " run " + deck +
+                                             " --quiet --threads 1024 --set stop.max_steps=5 "
+                                             "--set output.fields=false --out " +
+                                             out);
+  INFO(top.output);
+  CHECK(top.code == 0);
+  CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("threads: 1\n"));
 }

@@ -3,6 +3,7 @@
 // lattice pulled to failure, and the runner's event files.
 #include <omp.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -23,6 +24,7 @@
 #include "core/model/rankine_criterion.hpp"
 #include "core/scene/boundary.hpp"
 #include "core/scene/indenter.hpp"
+#include "core/scene/scene.hpp"
 #include "io/csv.hpp"
 #include "io/runner.hpp"
 #include "support.hpp"
@@ -818,11 +820,11 @@ TEST_CASE("failure: an sc bar pulled to failure records consistent events", "[fa
   CHECK(axial > 0);
 }
 
-TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[failure][output]") {
-  namespace fs = std::filesystem;
-  const fs::path dir =
-      fs::temp_directory_path() / ("granosim_test_failure_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+namespace {
+
+// The runner tests' scene: a 6 x 3 x 3 simple cubic lattice at a 12 MPa hydrostatic
+// threshold, its two end faces pulled apart at 10 m/s under local damping, 1000 steps.
+RunConfig pulled_lattice_config() {
   RunConfig c = hydro_config(12e6);
   c.sample.source = SampleSource::lattice;
   c.sample.shape.kind = ShapeKind::box;
@@ -834,6 +836,17 @@ TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[fai
   c.integrator.damping = DampingKind::local;
   c.integrator.alpha = 0.2;
   c.stop.max_steps = 1000;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("failure: the runner writes the event CSVs and summary figures", "[failure][output]") {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("granosim_test_failure_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  RunConfig c = pulled_lattice_config();
   c.output.curves = {"step", "broken_beams", "critical_elements"};
   c.output.curve_every = 500;
   c.output.fields = true;
@@ -1082,4 +1095,55 @@ TEST_CASE("failure: hydrostatic events stay in step order across steps", "[failu
   CHECK(log.broken[1].beam == 2);
   CHECK(log.broken[2].beam == 0);
   CHECK(log.broken[2].step == 1);
+}
+
+// io/runner.cpp write_failure and the run figures: each key holds its own figure (the
+// criterion's threshold, the first break's time, the elements of a breakable: false group,
+// critical elements and broken beams counted apart).
+TEST_CASE("failure: summary.yaml's failure and run figures are each their own value",
+          "[failure][output]") {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("granosim_test_failure_keys_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  RunConfig c = pulled_lattice_config();
+  c.groups[0].breakable = false;  // the clamp: one face of the lattice
+  c.output.curves = {"step"};
+  c.output.curve_every = 500;
+  c.output.fields = false;
+  RunOptions opt;
+  opt.out_dir = dir.string();
+  opt.quiet = true;
+  opt.threads = 1;
+  REQUIRE(run_config(c, "failure_keys.yaml", opt) == 0);
+  std::vector<std::string> cols;
+  const auto crit = read_csv((dir / "critical_elements.csv").string(), cols);
+  const auto broken = read_csv((dir / "broken_beams.csv").string(), cols);
+  REQUIRE(!broken.empty());
+  REQUIRE(crit.size() != broken.size());  // the two counts can be told apart
+  const YAML::Node y = YAML::LoadFile((dir / "summary.yaml").string());
+  const YAML::Node f = y["failure"], run = y["run"];
+  CHECK(f["threshold_Pa"].as<double>() == 12e6);
+  CHECK(f["critical_elements"].as<std::int64_t>() == static_cast<std::int64_t>(crit.size()));
+  CHECK(f["broken_beams"].as<std::int64_t>() == static_cast<std::int64_t>(broken.size()));
+  CHECK(run["critical_elements"].as<std::int64_t>() == static_cast<std::int64_t>(crit.size()));
+  CHECK(run["broken_beams"].as<std::int64_t>() == static_cast<std::int64_t>(broken.size()));
+  // The clamp: the lattice's 3 x 3 elements on the face x = min.
+  CHECK(f["unbreakable_elements"].as<std::int64_t>() == 9);
+  const auto first = f["first_break_step"].as<std::int64_t>();
+  CHECK(first == static_cast<std::int64_t>(broken[0][0]));
+  CHECK(first > 1);
+  CHECK(f["first_break_time_s"].as<double>() ==
+        Approx(static_cast<double>(first) * run["time_step_s"].as<double>()).epsilon(1e-9));
+  CHECK(run["simulated_time_s"].as<double>() ==
+        Approx(1000.0 * run["time_step_s"].as<double>()).epsilon(1e-9));
+  // The energies at the end: those of the same run in-process.
+  const Sample sample = obtain_sample(c.sample);
+  Simulation sim = make_sim(sample, c);
+  setup_scene(sim, sample.shape);
+  sim.run();
+  REQUIRE(sim.step == 1000);
+  CHECK(run["kinetic_energy_J"].as<double>() == Approx(sim.kinetic_energy()).epsilon(1e-12));
+  CHECK(run["elastic_energy_J"].as<double>() == Approx(elastic_energy(sim)).epsilon(1e-12));
+  fs::remove_all(dir);
 }

@@ -6,9 +6,14 @@
 #else
 #include <hdf5/serial/hdf5.h>  // Debian: io's HDF5 include directory is private to io
 #endif
+#include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -19,9 +24,11 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/model/failure.hpp"
+#include "core/scene/mechanical_test.hpp"
 #include "core/state/error.hpp"
 #include "core/state/state.hpp"
 #include "io/csv.hpp"
@@ -1490,4 +1497,245 @@ TEST_CASE(
   const std::string path = dir.file("empty.h5");
   save_sample(path, empty, {}, {}, "", 1);
   expect_user_error(path, "dataset 'position' has no rows: a sample needs at least one element");
+}
+
+namespace {
+
+// A rod of 6 x 3 x 3 elements (spacing 2 um) inside a cylinder along x of radius 4 um and
+// length 12 um, saved as a sample file: a mechanical test in a few hundred steps.
+std::string rod_file(const TempDir& dir) {
+  const double a = 2e-6;
+  Sample s;
+  s.shape.kind = ShapeKind::cylinder;
+  s.shape.radius = 2.0 * a;
+  s.shape.length = 6.0 * a;
+  auto idx = [](int i, int j, int k) { return static_cast<Index>((i * 3 + j) * 3 + k); };
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        s.position.emplace_back(a * (i + 0.5), a * (j - 1), a * (k - 1));
+        s.radius.push_back(0.5 * a);
+      }
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        if (i + 1 < 6) s.bonds.push_back({idx(i, j, k), idx(i + 1, j, k)});
+        if (j + 1 < 3) s.bonds.push_back({idx(i, j, k), idx(i, j + 1, k)});
+        if (k + 1 < 3) s.bonds.push_back({idx(i, j, k), idx(i, j, k + 1)});
+      }
+  compute_report(s);
+  const std::string path = saved_sample(dir, s, "rod.h5");
+  return path;
+}
+
+}  // namespace
+
+// io/runner.cpp write_test and LogStreams: summary.yaml's test.* figures and test.csv's
+// columns are the mechanical test's own result and records (the same test run in-process).
+TEST_CASE("Runner: summary.yaml's test figures and test.csv are the mechanical test's",
+          "[output]") {
+  TempDir dir("runner_test_records");
+  const std::string path = rod_file(dir);
+  const Sample loaded = load_sample(path);
+  const auto check_run = [&](const RunConfig& c, const std::string& sub) {
+    const RunOptions opt = quiet_into(dir, sub);
+    REQUIRE(run_config(c, "audit.yaml", opt) == 0);
+    std::vector<TestRecord> rec;
+    const TestResult res = run_mechanical_test(loaded, c, &rec);
+    const YAML::Node t = YAML::LoadFile(opt.out_dir + "/summary.yaml")["test"];
+    CHECK(t["records"].as<std::size_t>() == rec.size());
+    CHECK(t["unconverged_increments"].as<std::int64_t>() == res.unconverged);
+    if (c.test.kind == TestKind::tensile) {
+      CHECK(t["young_modulus_Pa"].as<double>() == Approx(res.young_modulus).epsilon(1e-12));
+      CHECK(t["poisson_ratio"].as<double>() == Approx(res.poisson_ratio).epsilon(1e-12));
+    } else {
+      CHECK(t["modulus_Pa"].as<double>() == Approx(res.modulus).epsilon(1e-12));
+    }
+    CHECK(t["peak_stress_Pa"].as<double>() == Approx(res.peak_stress).epsilon(1e-12));
+    CHECK(t["peak_strain"].as<double>() == Approx(res.peak_strain).epsilon(1e-12));
+    CHECK(t["failed"].as<bool>() == res.failed);
+    std::vector<std::string> cols;
+    const auto rows = read_csv(opt.out_dir + "/test.csv", cols);
+    REQUIRE(rows.size() == rec.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      INFO("record " << k);
+      const TestRecord& r = rec[k];
+      CHECK(rows[k][0] == static_cast<double>(r.step));
+      CHECK(rows[k][1] == Approx(r.time).epsilon(1e-12));
+      CHECK(rows[k][2] == Approx(r.strain).epsilon(1e-12));
+      CHECK(rows[k][3] == Approx(r.load).epsilon(1e-12));
+      CHECK(rows[k][4] == Approx(r.imbalance).epsilon(1e-12).margin(1e-300));
+      CHECK(rows[k][5] == Approx(r.stress).epsilon(1e-12));
+      CHECK(rows[k][6] == Approx(r.lateral_strain).epsilon(1e-12));
+      CHECK(rows[k][7] == (r.converged ? 1.0 : 0.0));
+    }
+    return std::make_pair(res, rec);
+  };
+  RunConfig c = file_config(path);
+  c.stop.max_steps = 100000;
+  c.integrator.damping = DampingKind::local;
+  c.integrator.alpha = 0.7;
+  c.test.kind = TestKind::tensile;
+  c.test.grip_thickness = 1.2e-6;
+  c.test.check_interval = 10;
+  SECTION("tensile relaxation, some increments short of equilibrium") {
+    c.test.method = LoadingMethod::relaxation;
+    c.test.increments = 3;
+    c.test.max_relax_steps = 40;
+    c.test.tolerance = 1e-14;  // out of reach: every increment ends at max_relax_steps
+    const auto [res, rec] = check_run(c, "relax");
+    CHECK(res.unconverged > 0);
+    CHECK(rec.size() == 3);
+    CHECK(res.peak_strain != res.peak_stress);
+  }
+  SECTION("bending to failure under continuous loading") {
+    c.test.kind = TestKind::bending;
+    c.test.method = LoadingMethod::loading;
+    c.test.strain_rate = 1e5;
+    c.test.max_strain = 0.05;
+    c.failure.criterion = CriterionKind::hydrostatic;
+    c.failure.hydrostatic_threshold = 1e7;
+    const auto [res, rec] = check_run(c, "bending");
+    CHECK(res.failed);
+    const YAML::Node run = YAML::LoadFile(dir.file("bending/summary.yaml"))["run"];
+    CHECK(run["stop_reason"].as<std::string>() == "test_failure");
+    CHECK(run["status"].as<std::string>() == "ok");
+    CHECK(res.modulus != res.peak_stress);
+    CHECK(rec.size() > 2);
+  }
+}
+
+namespace {
+
+std::atomic<int> g_late_signals{0};
+void count_late_signal(int) { g_late_signals.fetch_add(1); }
+
+std::size_t line_count(const std::string& path) {
+  const std::string text = slurp(path);
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
+
+}  // namespace
+
+// io/runner.cpp InterruptHandlers and Progress, in-process: during the time loop SIGINT stays
+// ignored where it was (a shell's background job), SIGTERM is caught once (SA_RESETHAND: a
+// second one ends the process), the earlier handlers are back after the run; the progress
+// line (stderr, not a terminal: one line per 10 s) says the share of max_steps in percent,
+// and nothing with --quiet.
+TEST_CASE("Runner: signal dispositions during and after a run, the progress line",
+          "[output][signal]") {
+  using namespace std::chrono;
+  TempDir dir("runner_signals");
+  const Sample s = small_sample();
+  const std::string path = saved_sample(dir, s, "in.h5");
+  RunConfig c = file_config(path);
+  c.output.curve_every = 1000;
+  struct sigaction ign {
+  }, mine{}, old_int{}, old_term{};
+  ign.sa_handler = SIG_IGN;
+  sigemptyset(&ign.sa_mask);
+  mine.sa_handler = count_late_signal;  // a SIGTERM that comes after the run is harmless
+  sigemptyset(&mine.sa_mask);
+  REQUIRE(sigaction(SIGINT, &ign, &old_int) == 0);
+  REQUIRE(sigaction(SIGTERM, &mine, &old_term) == 0);
+  struct Outcome {
+    int code = -1;
+    std::string err;
+    struct sigaction during_int {
+    }, during_term{}, after_int{}, after_term{};
+  };
+  // A run of c that gets SIGINT, then SIGTERM, `after_s` seconds after its time loop started.
+  const auto run = [&](bool quiet, double after_s, const std::string& sub) {
+    RunOptions opt = quiet_into(dir, sub);
+    opt.quiet = quiet;
+    Outcome o;
+    const std::string err = dir.file(sub + ".stderr");
+    std::fflush(stderr);
+    const int saved = ::dup(2);
+    const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 2);
+    ::close(fd);
+    std::atomic<bool> done{false};
+    std::thread t([&] {
+      const auto t0 = steady_clock::now();
+      while (!done && line_count(opt.out_dir + "/curves.csv") < 3 &&
+             steady_clock::now() - t0 < seconds(30))
+        std::this_thread::sleep_for(milliseconds(5));
+      sigaction(SIGINT, nullptr, &o.during_int);
+      sigaction(SIGTERM, nullptr, &o.during_term);
+      const auto t1 = steady_clock::now();
+      while (!done && steady_clock::now() - t1 < duration<double>(after_s))
+        std::this_thread::sleep_for(milliseconds(5));
+      ::kill(::getpid(), SIGINT);  // ignored
+      std::this_thread::sleep_for(milliseconds(100));
+      if (!done) ::kill(::getpid(), SIGTERM);
+    });
+    try {
+      o.code = run_config(c, "audit.yaml", opt);
+    } catch (...) {
+      o.code = -2;
+    }
+    done = true;
+    t.join();
+    sigaction(SIGINT, nullptr, &o.after_int);
+    sigaction(SIGTERM, nullptr, &o.after_term);
+    std::fflush(stderr);
+    ::dup2(saved, 2);
+    ::close(saved);
+    o.err = slurp(err);
+    return o;
+  };
+  // Quiet, 1.5 s: no progress line; its speed sizes max_steps of the next run.
+  c.stop.max_steps = 2000000000;
+  const Outcome q = run(true, 1.5, "quiet");
+  const YAML::Node qs = YAML::LoadFile(dir.file("quiet/summary.yaml"))["run"];
+  const double sps = qs["steps_per_second"].as<double>();
+  // So that the run is at about 5 % after 1 s (and would end after 20 s).
+  c.stop.max_steps = static_cast<std::int64_t>(20.0 * sps);
+  const Outcome v = run(false, 2.5, "verbose");
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+
+  for (const Outcome* o : {&q, &v}) {
+    INFO(o->err);
+    CHECK(o->code == 128 + SIGTERM);
+    CHECK(o->during_int.sa_handler == SIG_IGN);
+    CHECK(o->during_term.sa_handler != SIG_IGN);
+    CHECK(o->during_term.sa_handler != SIG_DFL);
+    CHECK(o->during_term.sa_handler != &count_late_signal);
+    CHECK((o->during_term.sa_flags & SA_RESETHAND) != 0);
+    CHECK(o->after_int.sa_handler == SIG_IGN);
+    CHECK(o->after_term.sa_handler == &count_late_signal);
+    CHECK_THAT(o->err, Catch::Contains("interrupted by signal 15 (SIGTERM)"));
+  }
+  CHECK_THAT(q.err, !Catch::Contains("ETA"));
+  INFO(v.err);
+  const std::regex line(
+      R"(\[ *([0-9]+)%\] step ([0-9]+), t = [^,]+, [0-9]+ steps/s, ETA <= [0-9]+ s\n)");
+  std::vector<std::smatch> lines;
+  for (auto it = std::sregex_iterator(v.err.begin(), v.err.end(), line);
+       it != std::sregex_iterator(); ++it)
+    lines.push_back(*it);
+  CHECK(v.err.find('\r') == std::string::npos);
+  REQUIRE(lines.size() == 1);  // 2.5 s: one line, the next one is due 10 s later
+  const double percent = std::stod(lines[0][1].str());
+  const double step = std::stod(lines[0][2].str());
+  CHECK(percent >= 1.0);
+  CHECK(std::abs(percent - 100.0 * step / static_cast<double>(c.stop.max_steps)) <= 0.5 + 1e-9);
+}
+
+// io/runner.cpp: a run that blows up returns 3 and its summary.yaml says why.
+TEST_CASE("Runner: a numerical failure's summary names its status and message", "[output]") {
+  TempDir dir("runner_blowup");
+  const Sample s = small_sample();
+  const std::string path = saved_sample(dir, s, "in.h5");
+  RunConfig c = file_config(path);
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-3;  // far above the stability estimate (about 8e-7 s)
+  c.stop.max_steps = 5000;
+  const RunOptions opt = quiet_into(dir, "out");
+  REQUIRE(run_config(c, "audit.yaml", opt) == 3);
+  const YAML::Node run = YAML::LoadFile(opt.out_dir + "/summary.yaml")["run"];
+  CHECK(run["status"].as<std::string>() == "numerical_failure");
+  CHECK_THAT(run["message"].as<std::string>(), Catch::Contains("numerical instability"));
 }

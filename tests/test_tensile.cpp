@@ -19,6 +19,7 @@
 #include "cli_support.hpp"
 #include "core/sample/sample.hpp"
 #include "core/scene/mechanical_test.hpp"
+#include "core/state/error.hpp"
 #include "io/calibrate.hpp"
 #include "io/csv.hpp"
 #include "io/deck.hpp"
@@ -267,6 +268,9 @@ TEST_CASE("tensile: a calibration that misses the nu_M tolerance exits 4 and say
   CHECK_THAT(slurp(out + "/material.yaml"),
              Catch::Contains("# NOT CONVERGED") && Catch::Contains("after 1 iteration;"));
   CHECK_THAT(slurp(out + "/summary.yaml"), Catch::Contains("poisson_converged: false"));
+  // The fragment names the command that made it, from its subcommand on.
+  CHECK_THAT(slurp(out + "/material.yaml"),
+             Catch::Contains("\n# Made by: granosim calibrate " + kDeck + " --set "));
 }
 
 // A calibration run that blows up ends calibrate like a run (exit 3, the guard's message), and
@@ -466,4 +470,220 @@ TEST_CASE("tensile: the committed reference numbers equal the shared ones", "[te
   const std::string sa((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
   const std::string sb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
   CHECK(sb == sa);
+}
+
+// io/calibrate.cpp: what is refused before any sample is built (a test that is not tensile,
+// a failure step without a strain rate, an --out that is a regular file), and --threads
+// applied first.
+TEST_CASE("tensile: calibrate refuses a wrong test, no strain rate and an --out file at once",
+          "[tensile][calibrate]") {
+  const OneThread one_thread;
+  const std::string blocker = scratch("out_is_a_file");
+  std::ofstream(blocker) << "a regular file\n";
+  RunOptions opt;
+  opt.quiet = true;
+  opt.threads = 3;
+  opt.out_dir = blocker;
+  // 300 elements: were a check skipped, the sample's size would be refused instead.
+  const RunConfig c = deck_config({"sample.elements=300", "calibrate.seeds=1"});
+  const auto error = [&](const RunConfig& config) -> std::string {
+    try {
+      calibrate_config(config, kDeck, "granosim calibrate", opt);
+    } catch (const UserError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  CHECK_THAT(error(c), Catch::Contains("--out: '" + blocker + "' exists and is not a directory"));
+  CHECK(omp_get_max_threads() == 3);
+  RunConfig bending = c;
+  bending.test.kind = TestKind::bending;
+  CHECK_THAT(error(bending), Catch::Contains("test.type: calibrate runs tensile tests"));
+  RunConfig no_rate = c;
+  no_rate.calibrate.failure = true;
+  no_rate.test.strain_rate = 0.0;
+  CHECK_THAT(error(no_rate), Catch::Contains("test.strain_rate: calibrate.failure runs tensile"));
+  fs::remove(blocker);
+}
+
+// io/calibrate.cpp: summary.yaml, calibration.csv and the fragment of an elastic calibration
+// (two samples, one iteration: not converged, exit code 4) say the same figures, each in its
+// place: the check run's means and spreads, the rescaled E_mu, the deck's beam Poisson ratio.
+TEST_CASE("tensile: calibrate's summary, calibration.csv and fragment agree (two samples)",
+          "[tensile][calibrate]") {
+  const OneThread one_thread;
+  const std::string out = scratch("calibrate_records");
+  const RunConfig c =
+      deck_config({"sample.elements=1000", "calibrate.seeds=2", "calibrate.max_iterations=1",
+                   "calibrate.poisson_tolerance=1e-6", "calibrate.radius_ratio_min=0.6",
+                   "calibrate.radius_ratio_max=0.8", "beam.poisson_ratio=0.25"});
+  RunOptions opt;
+  opt.quiet = true;
+  opt.threads = 1;
+  opt.out_dir = out;
+  REQUIRE(calibrate_config(c, kDeck, "granosim calibrate audit", opt) == 4);
+  const YAML::Node s = YAML::LoadFile(out + "/summary.yaml")["calibrate"];
+  std::vector<std::string> cols;
+  const auto rows = read_csv(out + "/calibration.csv", cols);
+  REQUIRE(cols == std::vector<std::string>{
+                      "evaluation", "radius_ratio", "beam_young_modulus_Pa", "young_modulus_Pa",
+                      "young_modulus_std_Pa", "poisson_ratio", "poisson_ratio_std",
+                      "hydrostatic_threshold_Pa", "failure_stress_Pa", "failure_stress_std_Pa"});
+  REQUIRE(rows.size() == 4);  // the two ends, one iterate, the check
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    CHECK(rows[k][0] == static_cast<double>(k));
+    CHECK(rows[k][7] == 0.0);
+    CHECK(rows[k][4] > 0.0);  // two samples: a spread
+    CHECK(rows[k][6] > 0.0);
+  }
+  CHECK(rows[0][1] == 0.6);
+  CHECK(rows[1][1] == 0.8);
+  const auto& check = rows[3];
+  CHECK(s["samples"].as<int>() == 2);
+  CHECK(s["elements"].as<std::int64_t>() == 1000);
+  CHECK(s["elastic"].as<bool>());
+  CHECK_FALSE(s["poisson_converged"].as<bool>());
+  CHECK(s["fragment"].as<std::string>() == out + "/material.yaml");
+  CHECK(s["radius_ratio"].as<double>() == Approx(rows[2][1]).epsilon(1e-12));
+  CHECK(s["radius_ratio"].as<double>() == Approx(check[1]).epsilon(1e-12));
+  CHECK(s["beam_young_modulus_Pa"].as<double>() == Approx(check[2]).epsilon(1e-12));
+  // Step 2 rescales E_mu by the iterate's E_M.
+  CHECK(s["beam_young_modulus_Pa"].as<double>() ==
+        Approx(c.beam.young_modulus * 72.5e9 / rows[2][3]).epsilon(1e-12));
+  CHECK(s["young_modulus_Pa"].as<double>() == Approx(check[3]).epsilon(1e-12));
+  CHECK(s["young_modulus_std_Pa"].as<double>() == Approx(check[4]).epsilon(1e-12));
+  CHECK(s["poisson_ratio"].as<double>() == Approx(check[5]).epsilon(1e-12));
+  CHECK(s["poisson_ratio_std"].as<double>() == Approx(check[6]).epsilon(1e-12));
+  const std::string frag = slurp(out + "/material.yaml");
+  CHECK_THAT(frag, Catch::Contains("# Made by: granosim calibrate audit\n"));
+  CHECK_THAT(frag, Catch::Contains("# 2 samples of 1000 elements"));
+  const YAML::Node m = YAML::LoadFile(out + "/material.yaml")["beam"];
+  CHECK(m["poisson_ratio"].as<double>() == 0.25);  // the deck's beam value, not nu_M
+  CHECK(m["radius_ratio"].as<double>() == s["radius_ratio"].as<double>());
+  CHECK(m["young_modulus"].as<double>() == s["beam_young_modulus_Pa"].as<double>());
+}
+
+// io/calibrate.cpp: where the fragment cannot be written after the computation (here its
+// folder cannot be made: a name longer than a file system takes, which the checks made before
+// the computation do not look at), the new output directory is removed again: nothing is
+// left behind.
+TEST_CASE("tensile: calibrate leaves no new output directory when its fragment cannot be written",
+          "[tensile][calibrate]") {
+  const OneThread one_thread;
+  const std::string out = scratch("calibrate_unwritable");
+  const std::string frag_dir = scratch("calibrate_unwritable_frag");
+  fs::create_directories(frag_dir);
+  RunConfig c =
+      deck_config({"sample.elements=1000", "calibrate.seeds=1", "calibrate.max_iterations=1",
+                   "calibrate.radius_ratio_min=0.6", "calibrate.radius_ratio_max=0.8"});
+  c.calibrate.output = frag_dir + "/" + std::string(300, 'x') + "/material.yaml";
+  RunOptions opt;
+  opt.quiet = true;
+  opt.threads = 1;
+  opt.out_dir = out;
+  try {
+    calibrate_config(c, kDeck, "granosim calibrate", opt);
+    FAIL("no error");
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("cannot create its directory"));
+  }
+  CHECK_FALSE(fs::exists(out));
+  CHECK(fs::is_empty(frag_dir));
+  fs::remove_all(frag_dir);
+}
+
+// io/calibrate.cpp: a sample read from a file is one sample whatever calibrate.seeds says
+// (more copies would give a spread of exactly 0).
+TEST_CASE("tensile: calibrate on a sample file makes one sample, not calibrate.seeds copies",
+          "[tensile][calibrate]") {
+  const OneThread one_thread;
+  const std::string dir = scratch("calibrate_file_sample");
+  fs::create_directories(dir);
+  RunOptions made;
+  made.quiet = true;
+  made.threads = 1;
+  made.out_dir = dir;
+  REQUIRE(sample_config(deck_config({"sample.elements=1000"}), kDeck, made) == 0);
+  RunConfig c =
+      deck_config({"sample.elements=1000", "calibrate.seeds=3", "calibrate.max_iterations=1",
+                   "calibrate.radius_ratio_min=0.6", "calibrate.radius_ratio_max=0.8"});
+  c.sample.source = SampleSource::file;
+  c.sample.file = dir + "/sample.h5";
+  RunOptions opt;
+  opt.quiet = true;
+  opt.threads = 1;
+  opt.out_dir = dir + "/out";
+  calibrate_config(c, kDeck, "granosim calibrate", opt);
+  const YAML::Node y = YAML::LoadFile(opt.out_dir + "/summary.yaml")["calibrate"];
+  CHECK(y["samples"].as<int>() == 1);
+  CHECK(y["young_modulus_std_Pa"].as<double>() == 0.0);
+  CHECK_THAT(slurp(opt.out_dir + "/material.yaml"), Catch::Contains("# 1 samples of "));
+}
+
+namespace {
+
+std::string g17(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+}  // namespace
+
+// io/calibrate.cpp, the failure step alone (calibrate.elastic: false) on one small sample at
+// two thresholds: without a fragment the deck's beam parameters are written; an earlier
+// failure: section (without its comment block) is replaced, not kept beside the new one; a
+// target the fitted line reaches only at a negative threshold has no solution (exit code 4, the
+// fragment left as it was).
+TEST_CASE("tensile: calibrate's failure step alone: the fragment's beam part and failure section",
+          "[tensile][calibrate]") {
+  const OneThread one_thread;
+  const std::string frag = scratch("failure_alone_fragment.yaml");
+  const std::string out = scratch("failure_alone");
+  RunConfig c = load_deck(kSource + "/decks/calibrate_failure.yaml",
+                          {"sample.elements=1000", "calibrate.seeds=1",
+                           "calibrate.threshold_count=2", "calibrate.output=" + frag})
+                    .config;
+  REQUIRE_FALSE(c.calibrate.elastic);
+  RunOptions opt;
+  opt.quiet = true;
+  opt.threads = 1;
+  opt.out_dir = out;
+  // No fragment yet: the deck's beam.
+  REQUIRE(calibrate_config(c, "failure.yaml", "granosim calibrate failure.yaml", opt) == 0);
+  const YAML::Node s = YAML::LoadFile(out + "/summary.yaml")["calibrate"];
+  CHECK_FALSE(s["elastic"].as<bool>());
+  const std::string text = slurp(frag);
+  CHECK_THAT(text, Catch::Contains("# Beam parameters as given by failure.yaml"));
+  const YAML::Node f = YAML::LoadFile(frag);
+  CHECK(f["beam"]["young_modulus"].as<double>() == c.beam.young_modulus);
+  CHECK(f["beam"]["poisson_ratio"].as<double>() == c.beam.poisson_ratio);
+  CHECK(f["beam"]["radius_ratio"].as<double>() == c.beam.radius_ratio);
+  CHECK(f["failure"]["hydrostatic_threshold"].as<double>() ==
+        Approx(s["hydrostatic_threshold_Pa"].as<double>()).epsilon(1e-5));
+  std::vector<std::string> cols;
+  const auto rows = read_csv(out + "/calibration.csv", cols);
+  REQUIRE(rows.size() == 2);  // one row per threshold
+  CHECK(rows[0][7] == 24e6);
+  CHECK(rows[1][7] == 36e6);
+  CHECK(rows[0][8] > 0.0);
+
+  // A fragment with a bare failure: section: replaced.
+  const std::string beam = "beam:\n  young_modulus: " + g17(c.beam.young_modulus) +
+                           "\n  poisson_ratio: " + g17(c.beam.poisson_ratio) +
+                           "\n  radius_ratio: " + g17(c.beam.radius_ratio) + "\n";
+  std::ofstream(frag) << beam << "failure:\n  criterion: hydrostatic\n  hydrostatic_threshold: 1\n";
+  REQUIRE(calibrate_config(c, "failure.yaml", "granosim calibrate failure.yaml", opt) == 0);
+  const std::string again = slurp(frag);
+  CHECK(again.rfind(beam, 0) == 0);
+  CHECK(again.find("failure:") == again.rfind("failure:"));  // one failure section
+  CHECK(again.find("hydrostatic_threshold: 1\n") == std::string::npos);
+
+  // A strength the line reaches at a threshold of -1 MPa only.
+  const double slope = s["failure_slope"].as<double>();
+  REQUIRE(slope > 0.0);
+  RunConfig low = c;
+  low.calibrate.strength = s["failure_intercept_Pa"].as<double>() - slope * 1e6;
+  CHECK(calibrate_config(low, "failure.yaml", "granosim calibrate failure.yaml", opt) == 4);
+  CHECK(slurp(frag) == again);
 }
