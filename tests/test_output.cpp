@@ -1232,8 +1232,7 @@ RunOptions quiet_into(const TempDir& dir, const std::string& sub) {
 
 TEST_CASE("Runner: summary.yaml and the distribution CSVs hold the sample's report", "[output]") {
   TempDir dir("runner_report");
-  const Sample s = small_sample();
-  const std::string path = saved_sample(dir, s, "in.h5");
+  const std::string path = saved_sample(dir, small_sample(), "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
   const SampleReport r = load_sample(opt.out_dir + "/sample.h5").report;
@@ -1298,8 +1297,7 @@ TEST_CASE(
     "anything is removed",
     "[output]") {
   TempDir dir("runner_clear");
-  const Sample s = small_sample();
-  const std::string path = saved_sample(dir, s, "in.h5");
+  const std::string path = saved_sample(dir, small_sample(), "in.h5");
   const RunConfig c = file_config(path);
 
   // A link where a run writes a file (to a file, or dangling) is refused, nothing written
@@ -1382,8 +1380,7 @@ TEST_CASE(
     "failure figures",
     "[output]") {
   TempDir dir("runner_sample_dir");
-  const Sample s = small_sample();
-  const std::string path = saved_sample(dir, s, "in.h5");
+  const std::string path = saved_sample(dir, small_sample(), "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   fs::create_directories(opt.out_dir + "/sample.h5/inside");
   write_text(opt.out_dir + "/summary.yaml", "earlier\n");
@@ -1458,8 +1455,7 @@ TEST_CASE(
     "target",
     "[output]") {
   TempDir dir("runner_dirs");
-  const Sample s = small_sample();
-  const std::string path = saved_sample(dir, s, "in.h5");
+  const std::string path = saved_sample(dir, small_sample(), "in.h5");
   const RunOptions opt = quiet_into(dir, "out");
   REQUIRE(sample_config(file_config(path), "audit.yaml", opt) == 0);
   std::vector<std::string> cols;
