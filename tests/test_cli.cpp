@@ -854,6 +854,31 @@ TEST_CASE("cli: a sample larger than this machine's memory is refused before it 
 }
 
 // app/main.cpp: check prints the resolved deck and the deck's warnings; --threads takes 1024
+
+// app/main.cpp: an allocation that fails (std::bad_alloc) is a clear error, exit code 2, and
+// it comes before the output directory exists. The address space is limited to 400 MB, so a
+// 3 000 000-element packing (which the memory check above lets through on this machine's
+// physical memory) cannot be allocated.
+TEST_CASE("cli: a sample that does not fit the address space limit is an out-of-memory error",
+          "[cli][sample]") {
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer reserves terabytes of address space at start-up: no limit can be set.
+  WARN("skipped under AddressSanitizer");
+  SUCCEED();
+#else
+  for (const char* command : {"run", "sample"}) {
+    const std::string out = scratch(std::string("oom_") + command);
+    const auto r = granosim::test::run_shell(
+        "ulimit -v 400000 && timeout 120 " + std::string(GRANOSIM_BINARY) + " " + command + " " +
+        kSource + "/decks/packing_cube.yaml --quiet --set sample.elements=3000000 --out " + out);
+    INFO(command << ": " << r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("granosim: error: out of memory: the input needs more "
+                                         "memory than this process can have"));
+    CHECK_FALSE(fs::exists(out));
+  }
+#endif
+}
 // (the top of its range).
 TEST_CASE("cli: check prints the deck and its warnings, --threads takes 1024", "[cli]") {
   const std::string deck = kSource + "/decks/bar_pull.yaml";
