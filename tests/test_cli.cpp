@@ -651,6 +651,23 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
   CHECK(!fs::exists(dir + "/contact_radius.png"));  // nothing drawn from a bad run
 }
 
+// The measures the validation scripts report: the torsion crack's helix angle on points laid
+// on known helices (with scattered, near-miss and grip-ring points beside them), the
+// population standard deviation of Table 1, the least-squares fit, and validate_indentation's
+// units (tests/python/check_script_measures.py: one line per failed check).
+TEST_CASE("cli: the validation scripts' helix angle and statistics match closed forms", "[cli]") {
+  if (std::system("/usr/bin/python3 -c 'import numpy, yaml' 2>/dev/null") != 0) {
+    WARN("numpy or yaml not available in /usr/bin/python3: script measures not checked");
+    return;
+  }
+  const auto r = granosim::test::run_shell("/usr/bin/python3 " + kSource +
+                                           "/tests/python/check_script_measures.py");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.output, !Catch::Contains("FAILED"));
+  CHECK_THAT(r.output, Catch::Contains("checks passed: 34"));
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit

@@ -306,7 +306,10 @@ def helix_angle(x, y, z, radius, shell, x_range=None, width=None, step_deg=0.5):
         shift = m * period
     pts = np.column_stack([px, ps + shift])
     dist = pts @ nrm - centre
-    band = np.abs(dist) <= 0.5 * w
+    # The band's first point lies exactly half a width below its centre (the scan's window
+    # starts there), and the unwrapping above reaches it by another sum: a relative 1e-9
+    # keeps round-off from dropping it.
+    band = np.abs(dist) <= 0.5 * w * (1.0 + 1e-9)
     p = pts[band]
     c = p.mean(axis=0)
     _, v = np.linalg.eigh(np.cov((p - c).T))
