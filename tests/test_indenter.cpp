@@ -4,10 +4,13 @@
 // bonded block indented through the whole time loop (P ∝ δ^{3/2}).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <random>
 
+#include "cli_support.hpp"
 #include "core/measure/indentation.hpp"
 #include "core/measure/observers.hpp"
 #include "core/model/beam_law.hpp"
@@ -1091,4 +1094,90 @@ TEST_CASE("indenter: bonded hcp block under the indenter follows P ~ delta^(3/2)
     if (f.key == "critical_load_start_N") CHECK(std::isnan(f.value));
     if (f.key == "hertz_band_rows") CHECK(f.value > 10);
   }
+}
+
+// scripts/plot_indentation's port of measure_cone (the cone of a Rankine run, from broken-beam
+// midpoints, and validate_indentation's cross-check) must give the figures of
+// core/measure/indentation.cpp. Noisy cones with outliers make every step of the rule count:
+// the Theil–Sen start (subsampled with a stride above 1500 flank points in a sector), the
+// two least-squares passes, each with its own inliers, the crack's end at a gap and the
+// surface diameter. Two implementations written apart agree to round-off only when each
+// step is the same.
+TEST_CASE("indentation: the plotting script's cone fit gives the measure's figures", "[indenter]") {
+  if (std::system("/usr/bin/python3 -c 'import numpy, yaml, matplotlib' 2>/dev/null") != 0) {
+    WARN("numpy, yaml or matplotlib not available in /usr/bin/python3: port not compared");
+    return;
+  }
+  const Vec3 axis(20e-6, 0.0, 20e-6);
+  const double top = 20e-6, d = 13.5e-6, l = 8e-6, r = 0.25e-6, cr = 2.6e-6;
+  const auto noisy_cone = [&](int sectors, int per_sector, double noise, double outliers,
+                              std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const double ang = 30.0 * kPi / 180.0;
+    std::vector<Vec3> pts;
+    const auto at = [&](double rho, double depth, double phi) {
+      return Vec3(axis.x() + rho * std::cos(phi), top - depth, axis.z() + rho * std::sin(phi));
+    };
+    for (int k = 0; k < sectors; ++k)
+      for (int i = 0; i < per_sector; ++i) {
+        const double phi = -kPi + 2.0 * kPi * (k + 0.05 + 0.9 * u(rng)) / sectors;
+        const double s = l * u(rng);
+        // Heavy tails: one point in five has five times the noise.
+        const double e = noise * g(rng) * (u(rng) < 0.2 ? 5.0 : 1.0);
+        pts.push_back(at(0.5 * d + s * std::cos(ang), s * std::sin(ang) + e, phi));
+        if (u(rng) < outliers)
+          pts.push_back(at(cr + 12e-6 * u(rng), 6e-6 * u(rng), -kPi + 2.0 * kPi * u(rng)));
+      }
+    return pts;
+  };
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "granosim_test_cone_port").string();
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const struct {
+    int sectors, per_sector;
+    double noise, outliers;
+  } cases[] = {{8, 60, 0.04e-6, 0.3}, {2, 1700, 0.06e-6, 0.3}, {3, 2600, 0.05e-6, 0.4}};
+  for (const auto& c : cases) {
+    const auto pts = noisy_cone(c.sectors, c.per_sector, c.noise, c.outliers,
+                                static_cast<std::uint64_t>(c.per_sector));
+    const ConeGeometry g = measure_cone(pts, axis, top, cr, r, c.sectors);
+    const std::string csv = dir + "/points.csv";
+    {
+      std::FILE* f = std::fopen(csv.c_str(), "w");
+      REQUIRE(f != nullptr);
+      for (const Vec3& p : pts) std::fprintf(f, "%.17g,%.17g,%.17g\n", p.x(), p.y(), p.z());
+      REQUIRE(std::fclose(f) == 0);
+    }
+    char args[256];
+    std::snprintf(args, sizeof args, " %.17g %.17g %.17g %.17g %.17g %d", axis.x(), axis.z(), top,
+                  cr, r, c.sectors);
+    const auto run =
+        granosim::test::run_shell("/usr/bin/python3 " + std::string(GRANOSIM_SOURCE_DIR) +
+                                  "/tests/python/cone_port.py " + csv + args);
+    INFO(c.sectors << " sectors of " << c.per_sector << " flank points:\n" << run.output);
+    REQUIRE(run.code == 0);
+    const auto value = [&](const std::string& name) {
+      const std::string key = name + " = ";
+      const auto at = run.output.find(key);
+      REQUIRE(at != std::string::npos);
+      return std::stod(run.output.substr(at + key.size()));
+    };
+    CHECK(g.sectors_used == c.sectors);
+    CHECK(value("sectors_used") == g.sectors_used);
+    CHECK(value("points_used") == static_cast<double>(g.points_used));
+    // Round-off only: polyfit and the closed-form least squares sum in different orders.
+    CHECK(value("angle_deg") == Approx(g.angle_deg).epsilon(1e-9));
+    CHECK(value("angle_spread_deg") == Approx(g.angle_spread_deg).epsilon(1e-6));
+    CHECK(value("length") == Approx(g.length).epsilon(1e-9));
+    CHECK(value("length_spread") == Approx(g.length_spread).epsilon(1e-6).margin(1e-15));
+    CHECK(value("surface_diameter") == Approx(g.surface_diameter).epsilon(1e-9));
+    CHECK(value("surface_diameter_spread") ==
+          Approx(g.surface_diameter_spread).epsilon(1e-6).margin(1e-15));
+    // The noisy fits are near the cone, so the comparison is of real fits.
+    CHECK(g.angle_deg == Approx(30.0).margin(1.5));
+  }
+  std::filesystem::remove_all(dir);
 }
