@@ -653,8 +653,9 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
 
 // The measures the validation scripts report: the torsion crack's helix angle on points laid
 // on known helices (with scattered, near-miss and grip-ring points beside them), the
-// population standard deviation of Table 1, the least-squares fit, and validate_indentation's
-// units (tests/python/check_script_measures.py: one line per failed check).
+// population standard deviation of Table 1, the least-squares fit, validate_indentation's
+// units and validate_table1's damage onset on a hand-made run folder
+// (tests/python/check_script_measures.py: one line per failed check).
 TEST_CASE("cli: the validation scripts' helix angle and statistics match closed forms", "[cli]") {
   if (std::system("/usr/bin/python3 -c 'import numpy, yaml' 2>/dev/null") != 0) {
     WARN("numpy or yaml not available in /usr/bin/python3: script measures not checked");
@@ -665,7 +666,7 @@ TEST_CASE("cli: the validation scripts' helix angle and statistics match closed 
   INFO(r.output);
   CHECK(r.code == 0);
   CHECK_THAT(r.output, !Catch::Contains("FAILED"));
-  CHECK_THAT(r.output, Catch::Contains("checks passed: 34"));
+  CHECK_THAT(r.output, Catch::Contains("checks passed: 36"));
 }
 
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {

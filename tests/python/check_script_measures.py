@@ -6,7 +6,8 @@
   points laid on known helices of the decks' cylinder, with scattered critical elements and a
   circumferential ring beside them;
 - granosim_runs.mean_std (population form, the paper's Table 1) and linear_fit;
-- validate_indentation's figures(): the units of the Table 5 row values.
+- validate_indentation's figures(): the units of the Table 5 row values;
+- validate_table1's damage_onset on a hand-made run folder.
 
 Each failed check prints a line; the script exits 1 after any, and prints
 "checks passed: N" when all hold.
@@ -15,7 +16,9 @@ import importlib.machinery
 import importlib.util
 import math
 import os
+import shutil
 import sys
+import tempfile
 
 import numpy as np
 
@@ -171,6 +174,41 @@ for k, v in expected.items():
 f = vi.figures({"indentation": {"cone_at_critical_load_end": {"angle_deg": ".nan"}}}, 1.0)
 check(all(math.isnan(f[k]) for k in expected if k != "wall_time"),
       "figures() of a run with no cone and no speed: every figure but the wall time is nan")
+
+# validate_table1's damage onset on a hand-made run folder: the stress rises 1 MPa per step
+# to its peak at step 80, then drops; the first critical element (step 35) comes at 35 MPa;
+# of the 5 critical elements up to the peak, 2 lie within 1.5 mean radii of the surface.
+path = os.path.join(ROOT, "scripts", "validate_table1")
+loader = importlib.machinery.SourceFileLoader("validate_table1", path)
+spec = importlib.util.spec_from_loader("validate_table1", loader)
+vt = importlib.util.module_from_spec(spec)
+loader.exec_module(vt)
+run_dir = tempfile.mkdtemp(prefix="granosim_test_onset_")
+try:
+    with open(os.path.join(run_dir, "summary.yaml"), "w") as f:
+        f.write("sample:\n  radius_mean_m: 0.5e-6\ntest:\n  peak_stress_Pa: 80.0e6\n")
+    with open(os.path.join(run_dir, "test.csv"), "w") as f:
+        f.write("step,time_s,stress_Pa\n")
+        for step in range(0, 101, 10):
+            f.write(f"{step},{step * 1e-9},{(step if step <= 80 else 160 - step) * 1e6}\n")
+    rmean, radius = 0.5e-6, vt.RADIUS
+    with open(os.path.join(run_dir, "critical_elements.csv"), "w") as f:
+        f.write("step,time_s,element,x_m,y_m,z_m\n")
+        # (step, distance from the axis): skin when above radius - 0.75 um.
+        for k, (step, rho) in enumerate([(35, radius - 0.5e-6), (40, 2e-6), (60, radius - 0.7e-6),
+                                         (70, 5e-6), (80, radius - 0.8e-6), (90, radius - 0.1e-6),
+                                         (95, radius - 0.2e-6)]):
+            a = 0.3 * k
+            f.write(f"{step},{step * 1e-9},{k},{1e-5},{rho * math.cos(a)},{rho * math.sin(a)}\n")
+    first, count, skin = vt.damage_onset(gr.Run(run_dir, False))
+    check(abs(first - 35e6) < 1e-3 and count == 5 and abs(skin - 0.4) < 1e-12,
+          f"damage_onset: ({first}, {count}, {skin}), expected (35 MPa, 5, 0.4)")
+    os.remove(os.path.join(run_dir, "critical_elements.csv"))
+    first, count, skin = vt.damage_onset(gr.Run(run_dir, False))
+    check(math.isnan(first) and count == 0 and math.isnan(skin),
+          f"damage_onset without critical elements: ({first}, {count}, {skin})")
+finally:
+    shutil.rmtree(run_dir)
 
 print(f"checks passed: {passed}")
 sys.exit(1 if failures else 0)
