@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -839,4 +840,334 @@ TEST_CASE("sample: a sample beyond this machine's memory is refused with the siz
            << have / 1e9 << " GB";
   CHECK_THROWS_WITH(detail::check_memory_for(1e15, "sample.elements"), expected.str());
   CHECK_NOTHROW(detail::check_memory_for(1000.0, "sample.elements"));
+}
+
+// ---- audit: random packing, contact bonding, lattices, pair search, spatial order ----------
+
+namespace {
+
+// Brute-force overlaps of touching pairs (any order, O(N^2)): mean and largest, m.
+std::pair<double, double> brute_overlaps(const Sample& s) {
+  double sum = 0.0, worst = 0.0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const double o = s.radius[i] + s.radius[j] - (s.position[i] - s.position[j]).norm();
+      if (o <= 0.0) continue;
+      sum += o;
+      ++count;
+      worst = std::max(worst, o);
+    }
+  return {count > 0 ? sum / static_cast<double>(count) : 0.0, worst};
+}
+
+double sphere_volume_sum(const Sample& s) {
+  double v = 0.0;
+  for (double r : s.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return v;
+}
+
+}  // namespace
+
+// Below jamming nothing needs to shrink: the radii are the seeded law r̄(1 ± δ) (the seed's
+// std::mt19937_64, top 53 bits to [0, 1), one draw a radius), rescaled once so that they fill
+// exactly the target fraction; the overlaps end below the last stage's 0.4 % of r̄ and every
+// sphere is inside the shape with no tolerance (the final clamp in metres).
+TEST_CASE("random packing below jamming keeps the seeded radius law and the exact fraction",
+          "[sample]") {
+  for (ShapeKind kind : {ShapeKind::box, ShapeKind::cylinder}) {
+    SampleSpec spec = random_spec(
+        kind == ShapeKind::box ? box_spec(10e-6, 8e-6, 9e-6) : cylinder_spec(5e-6, 9e-6), 400,
+        BondingKind::contacts, 7);
+    spec.volume_fraction = 0.5;
+    const Sample s = build_random(spec);
+    REQUIRE(s.size() == 400u);
+    CHECK(sphere_volume_sum(s) / spec.shape.volume() == Approx(0.5).epsilon(1e-12));
+    std::mt19937_64 g(7);
+    std::vector<double> law(400);
+    for (double& r : law) r = 1.0 + 0.25 * (2.0 * static_cast<double>(g() >> 11) * 0x1.0p-53 - 1.0);
+    std::vector<double> radii = s.radius;
+    std::sort(law.begin(), law.end());
+    std::sort(radii.begin(), radii.end());
+    const double unit = radii[0] / law[0];
+    bool same_law = true;
+    for (std::size_t k = 0; k < law.size(); ++k)
+      same_law = same_law && std::abs(radii[k] / law[k] / unit - 1.0) < 1e-12;
+    CHECK(same_law);
+    // The packing's own goal is 0.4 % of the planned r̄ (its length unit), reached by the
+    // hard-faced polish, after which nothing moves but for round-off.
+    const auto [mean, worst] = brute_overlaps(s);
+    const double rbar = detail::plan_random(spec).mean_radius;
+    INFO("mean overlap " << mean / rbar << " r, largest " << worst / rbar << " r");
+    CHECK(mean < 0.004 * rbar * (1.0 + 1e-9));
+    CHECK(worst < 0.05 * rbar);
+    // Inside with no tolerance along the box's axes and the cylinder's (the clamp in metres);
+    // the curved face to round-off.
+    bool inside = true;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const Vec3& p = s.position[i];
+      const double r = s.radius[i];
+      if (kind == ShapeKind::box) {
+        inside = inside && s.shape.contains(p, r);
+      } else {
+        inside = inside && p.x() >= r && p.x() <= spec.shape.length - r &&
+                 s.shape.contains(p, r * (1.0 - 1e-14));
+      }
+    }
+    CHECK(inside);
+  }
+}
+
+// Jammed (400 spheres in a 10 um cube at 0.63: its faces lower the attainable fraction): the
+// radii shrink, but by no more than 0.0095 in volume fraction.
+TEST_CASE("random packing of a jammed small cube shrinks by at most 0.0095 in fraction",
+          "[sample]") {
+  const SampleSpec spec = random_spec(box_spec(10e-6, 10e-6, 10e-6), 400, BondingKind::contacts, 3);
+  const Sample s = build_random(spec);
+  const double phi = sphere_volume_sum(s) / spec.shape.volume();
+  INFO("fraction " << phi);
+  CHECK(phi >= 0.63 - 0.0095 - 1e-12);
+  CHECK(phi <= 0.63 + 1e-12);
+}
+
+TEST_CASE("random packing plan: the bounds of its parameters and closed forms", "[sample]") {
+  const double pi = std::numbers::pi;
+  SampleSpec spec = random_spec(box_spec(20e-6, 20e-6, 20e-6), 3000, BondingKind::contacts);
+  // Elements given: r̄ = ∛(φ V / (N · 4/3 π (1 + δ²))).
+  auto plan = detail::plan_random(spec);
+  CHECK(plan.count == 3000u);
+  CHECK(plan.mean_radius ==
+        Approx(std::cbrt(0.63 * 8e-15 / (3000.0 * 4.0 / 3.0 * pi * 1.0625))).epsilon(1e-12));
+  // The largest fraction accepted is 0.66 itself; a fraction of 0 is the fraction's error.
+  spec.volume_fraction = 0.66;
+  CHECK_NOTHROW(check_sample_spec(spec));
+  spec.volume_fraction = 0.0;
+  CHECK_THROWS_WITH(detail::plan_random(spec),
+                    Contains("sample.volume_fraction: 0 is out of reach"));
+  spec.volume_fraction = 0.63;
+  // Dispersion in [0, 1): 0 is equal radii, 4/3 π r̄³ each.
+  spec.radius_dispersion = 1.0;
+  CHECK_THROWS_WITH(detail::plan_random(spec),
+                    Contains("sample.radius_dispersion: must be in [0, 1)"));
+  spec.radius_dispersion = 0.0;
+  plan = detail::plan_random(spec);
+  CHECK(plan.mean_radius ==
+        Approx(std::cbrt(0.63 * 8e-15 / (3000.0 * 4.0 / 3.0 * pi))).epsilon(1e-12));
+  spec.radius_dispersion = 0.25;
+  spec.elements = -5;
+  CHECK_THROWS_WITH(detail::plan_random(spec),
+                    Contains("sample.elements: a random sample needs a positive sample.elements"));
+  // Mean radius given: N = round(φ V / (4/3 π r̄³ (1 + δ²))); 0.63 · 8000 / (4/3 π 1.0625) =
+  // 1132.2 at r̄ = 1 um, and 0.5 · 8000 / (4/3 π 1.0625) = 898.7 (rounds up).
+  spec.elements = 0;
+  spec.mean_radius = 1e-6;
+  CHECK(detail::plan_random(spec).count == 1132u);
+  spec.volume_fraction = 0.5;
+  CHECK(detail::plan_random(spec).count == 899u);
+  // Two of the largest spheres across the smallest extent: r̄ ≤ extent / (4 (1 + δ)), equality
+  // included (20 um / 5 = 4 um); the message asks for ⌈φ V / (4/3 π (extent / 5)³ · 1.0625)⌉ =
+  // ⌈17.69⌉ = 18 elements.
+  spec.volume_fraction = 0.63;
+  spec.mean_radius = 20e-6 / (4.0 * 1.25);
+  CHECK(detail::plan_random(spec).count == 18u);
+  spec.mean_radius = 0.0;
+  spec.elements = 8;  // r̄ = 5.2 um > 4 um
+  CHECK_THROWS_WITH(detail::plan_random(spec), Contains("sample.elements: too few elements (8") &&
+                                                   Contains("use at least 18 elements"));
+  // At least 8 elements: 8 at φ = 0.2 fit (r̄ = 3.56 um), 7 do not.
+  spec.volume_fraction = 0.2;
+  CHECK(detail::plan_random(spec).count == 8u);
+  spec.elements = 7;
+  CHECK_THROWS_WITH(detail::plan_random(spec), Contains("too few elements (7"));
+  // 2e8 elements are supported (this machine's memory may still refuse them).
+  spec = random_spec(box_spec(1.0, 1.0, 1.0), 200000000, BondingKind::contacts);
+  try {
+    detail::plan_random(spec);
+  } catch (const UserError& e) {
+    CHECK_THAT(e.what(), !Contains("supported") || Contains("of memory"));
+  }
+}
+
+TEST_CASE("contact bonding: exact gaps at the tolerance and ties to the first pair", "[sample]") {
+  // Four unit spheres on a square of side 2.25: every edge a gap of exactly 0.25 (binary
+  // exact). With a tolerance of 0.25 r̄ no pair is in contact (gap < tolerance is strict): all
+  // four are rattlers, each bonded to its first nearest pair in (i, j) order.
+  Sample s;
+  s.position = {Vec3(0, 0, 0), Vec3(2.25, 0, 0), Vec3(0, 2.25, 0), Vec3(2.25, 2.25, 0)};
+  s.radius.assign(4, 1.0);
+  using B = std::array<Index, 2>;
+  bond_contacts(s, 0.25);
+  CHECK(s.bonds == std::vector<B>{{0, 1}, {0, 2}, {1, 3}});
+  // A hair above the gap all four edges touch.
+  bond_contacts(s, std::nextafter(0.25, 1.0));
+  CHECK(s.bonds == std::vector<B>{{0, 1}, {0, 2}, {1, 3}, {2, 3}});
+  // A tolerance of 0 is valid (nothing touches: rattlers only); an infinite one is not.
+  CHECK_NOTHROW(bond_contacts(s, 0.0));
+  CHECK(s.bonds == std::vector<B>{{0, 1}, {0, 2}, {1, 3}});
+  CHECK_THROWS_AS(bond_contacts(s, std::numeric_limits<double>::infinity()), UserError);
+}
+
+TEST_CASE("contact bonding: gaps and reach in units of the mean radius and one bond a pair",
+          "[sample]") {
+  // Radii 2 (r̄ = 2): the tolerance 0.005 r̄ is a gap of 0.01, the rattlers' reach 0.5 r̄ = 1.
+  // 0-1 at a gap of 0.008 touch; 2 is 0.9 from 1 (a rattler within reach); 3-4 touch (gap 0)
+  // and 3 is 0.03 from 0 (0.015 r̄: no contact, and both are bonded already); 5 and 6 are
+  // rattlers nearest each other (one bond); 7 is out of everyone's reach.
+  Sample s;
+  const double c = 4.03 / std::sqrt(2.0);
+  s.position = {Vec3(0, 0, 0),       Vec3(-4.008, 0, 0), Vec3(-8.908, 0, 0), Vec3(c, c, 0),
+                Vec3(c + 4.0, c, 0), Vec3(0, 0, 40),     Vec3(4.1, 0, 40),   Vec3(0, 0, -40)};
+  s.radius.assign(8, 2.0);
+  s.report.dropped_edges = 5;
+  s.beam_refs.resize(3);
+  bond_contacts(s, kContactTolerance);
+  using B = std::array<Index, 2>;
+  CHECK(s.bonds == std::vector<B>{{0, 1}, {1, 2}, {3, 4}, {5, 6}});
+  CHECK(s.beam_refs.empty());
+  CHECK(s.report.dropped_edges == 0);
+  // Rattlers whose pairs are not in order of the rattler: 0 and 2 nearest each other, 1
+  // nearest to 3, which touches 4. One bond each pair.
+  Sample t;
+  t.position = {Vec3(0, 0, 0), Vec3(0, 20, 0), Vec3(2.1, 0, 0), Vec3(2.2, 20, 0), Vec3(4.2, 20, 0)};
+  t.radius.assign(5, 1.0);
+  bond_contacts(t, kContactTolerance);
+  CHECK(t.bonds == std::vector<B>{{0, 2}, {1, 3}, {3, 4}});
+}
+
+TEST_CASE("pair search finds exactly the pairs within range in (i j) order", "[sample]") {
+  std::mt19937_64 g(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int flat = 0; flat < 2; ++flat) {
+    std::vector<Vec3> p(600);
+    for (Vec3& q : p) q = Vec3(10.0 * u(g), 7.0 * u(g), flat ? 2.5 : 5.0 * u(g));
+    for (const double range : {0.37, 1.0, 2.9}) {
+      const auto pairs =
+          detail::find_pairs(p, range, [](std::size_t, std::size_t, double) { return true; });
+      std::vector<std::array<Index, 2>> expected;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::size_t j = i + 1; j < p.size(); ++j)
+          if ((p[i] - p[j]).squaredNorm() < range * range)
+            expected.push_back({static_cast<Index>(i), static_cast<Index>(j)});
+      INFO("range " << range << ", flat " << flat << ": " << pairs.size() << " pairs, "
+                    << expected.size() << " expected");
+      CHECK((pairs == expected));
+    }
+  }
+  // bond_cutoff of a lattice in a scrambled order: sorted, i < j.
+  SampleSpec spec = box_spec(5 * kSpacing, 4 * kSpacing, 6 * kSpacing);
+  spec.spacing = kSpacing;
+  Sample s = build_lattice(spec);
+  std::shuffle(s.position.begin(), s.position.end(), g);
+  bond_cutoff(s, 1.05);
+  CHECK(s.bonds.size() == 4u * 4u * 6u + 5u * 3u * 6u + 5u * 4u * 5u);
+  CHECK(std::is_sorted(s.bonds.begin(), s.bonds.end()));
+}
+
+TEST_CASE("sc lattice positions are the centred grid in any box", "[sample]") {
+  // 3 x 9 x 2 elements of spacing 1 in a 3.7 x 9.2 x 2.9 box: gaps of 0.35, 0.1 and 0.45 at
+  // both faces of each axis.
+  SampleSpec spec = box_spec(3.7, 9.2, 2.9);
+  spec.spacing = 1.0;
+  Sample s = build_lattice(spec);
+  REQUIRE(s.size() == 54u);
+  std::vector<std::array<double, 3>> got, want;
+  for (const Vec3& p : s.position) got.push_back({p.x(), p.y(), p.z()});
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 9; ++j)
+      for (int k = 0; k < 2; ++k) want.push_back({0.85 + i, 0.6 + j, 0.95 + k});
+  std::sort(got.begin(), got.end());
+  std::sort(want.begin(), want.end());
+  bool same = true;
+  for (std::size_t n = 0; n < want.size(); ++n)
+    for (int a = 0; a < 3; ++a) same = same && std::abs(got[n][a] - want[n][a]) < 1e-12;
+  CHECK(same);
+  // Ten spacings of 0.1 (not binary exact) in a box of 1: ten a row, touching both faces.
+  spec = box_spec(1.0, 1.0, 1.0);
+  spec.spacing = 0.1;
+  CHECK(build_lattice(spec).size() == 1000u);
+  // A cylinder's lattice is on its axis: (x, 0, 0) elements, symmetric in y and z.
+  for (LatticeKind kind : {LatticeKind::sc, LatticeKind::hcp}) {
+    spec = cylinder_spec(3.0, 6.0);
+    spec.spacing = 1.0;
+    spec.lattice = kind;
+    s = build_lattice(spec);
+    int on_axis = 0;
+    for (const Vec3& p : s.position) on_axis += p.y() == 0.0 && p.z() == 0.0;
+    CHECK(on_axis == 6);
+  }
+  // Spacing must be finite; a hcp lattice's cell is a³/√2 (2.1e8 elements in 1.5e8 a³).
+  spec = box_spec(1.0, 1.0, 1.0);
+  spec.spacing = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(build_lattice(spec),
+                    Contains("sample.spacing: lattice spacing must be positive"));
+  spec = box_spec(1500.0, 1000.0, 100.0);
+  spec.spacing = 1.0;
+  spec.lattice = LatticeKind::hcp;
+  CHECK_THROWS_WITH(check_sample_spec(spec), Contains("more than the 2e8 supported"));
+}
+
+TEST_CASE("hcp lattice count and layers in a box sized to whole rows", "[sample]") {
+  // a = 1: rows along x at pitch 1 (odd rows and odd layers offset by 1/2), rows at pitch
+  // h = √3/2 along z, layers at pitch v = √(2/3) along y. A box (n + 1/2) x (1 + (L − 1/2) v) x
+  // (1 + (m − 1/2) h) holds n per row, m rows a layer and L layers: n·m·L elements.
+  const double h = std::sqrt(3.0) / 2.0, v = std::sqrt(2.0 / 3.0);
+  const int n = 3, m = 3, layers = 24;
+  SampleSpec spec = box_spec(n + 0.5, 1.0 + (layers - 0.5) * v, 1.0 + (m - 0.5) * h);
+  spec.spacing = 1.0;
+  spec.lattice = LatticeKind::hcp;
+  Sample s = build_lattice(spec);
+  CHECK(s.size() == static_cast<std::size_t>(n * m * layers));
+  std::vector<double> ys;
+  for (const Vec3& p : s.position) ys.push_back(p.y());
+  std::sort(ys.begin(), ys.end());
+  ys.erase(
+      std::unique(ys.begin(), ys.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+      ys.end());
+  REQUIRE(ys.size() == static_cast<std::size_t>(layers));
+  for (std::size_t k = 1; k < ys.size(); ++k) CHECK(ys[k] - ys[k - 1] == Approx(v));
+  // No two closer than a; each has a neighbour at exactly a.
+  bool spaced = true, touched = true;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    double nearest = 1e300;
+    for (std::size_t j = 0; j < s.size(); ++j)
+      if (j != i) nearest = std::min(nearest, (s.position[i] - s.position[j]).norm());
+    spaced = spaced && nearest > 1.0 - 1e-9;
+    touched = touched && nearest < 1.0 + 1e-9;
+  }
+  CHECK(spaced);
+  CHECK(touched);
+}
+
+TEST_CASE("spatial sort follows the Morton curve with x fastest", "[sample]") {
+  // The eight corners of a cube, given in reverse order: corner k = (k & 1, k >> 1 & 1, k >> 2).
+  Sample s;
+  for (int k = 7; k >= 0; --k) s.position.push_back(Vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+  s.radius.assign(8, 0.1);
+  sort_spatially(s);
+  bool order = true;
+  for (int k = 0; k < 8; ++k)
+    order =
+        order && s.position[static_cast<std::size_t>(k)] == Vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+  CHECK(order);
+  // 21 bits an axis: points 1e-5 of the extent apart along x are still told apart.
+  Sample t;
+  t.position = {Vec3(0.5 + 1e-5, 0, 0), Vec3(0.5, 0, 0), Vec3(0, 0, 0), Vec3(1, 1, 1)};
+  t.radius.assign(4, 0.1);
+  sort_spatially(t);
+  CHECK(t.position[1] == Vec3(0.5, 0, 0));
+  CHECK(t.position[2] == Vec3(0.5 + 1e-5, 0, 0));
+}
+
+// The end faces hold every sphere with no tolerance (the clamp in metres after the scaling
+// back from r̄ units), whatever the seed.
+TEST_CASE("random cylinder packings end inside their end faces exactly", "[sample]") {
+  int outside = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    SampleSpec spec = random_spec(cylinder_spec(4.3e-6, 7.1e-6), 300, BondingKind::contacts, seed);
+    spec.volume_fraction = 0.5;
+    const Sample s = build_random(spec);
+    for (std::size_t i = 0; i < s.size(); ++i)
+      outside += !(s.position[i].x() >= s.radius[i] && s.position[i].x() <= 7.1e-6 - s.radius[i]);
+  }
+  CHECK(outside == 0);
 }
