@@ -297,3 +297,164 @@ TEST_CASE("boundary: sphere bounds and face slabs are measured from the sphere s
   for (Index i : select_region(sim.el, r))
     CHECK(sim.el.position[static_cast<std::size_t>(i)].x() == Approx(4 * a));
 }
+
+// ---- mutation audit: support reactions, warnings, masks, flags ----
+
+TEST_CASE("boundary: support reactions are -F on the held components at r n of the face",
+          "[boundary]") {
+  // Guards against: the reaction's sign, reactions on free components, no record unless x is
+  // held, the arm without the radius or pointing inwards, reactions recorded when nobody
+  // asks for them. Face x- holds x and z, face x+ holds y only (outward normals -x, +x).
+  RunConfig c = test::basic_config();
+  c.groups = {test::face_group("xz", 0, -1, 1.2e-6, {true, false, true}),
+              test::face_group("y", 0, +1, 1.2e-6, {false, true, false})};
+  for (const bool asked : {true, false}) {
+    Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+    sim.record_contact_loads = asked;
+    auto* bc =
+        static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+    // An irregular deformation: every held element carries a load in every direction.
+    auto u = [](std::size_t i, std::size_t p) {
+      return static_cast<double>((i * p) % 101) / 101.0 - 0.5;
+    };
+    for (std::size_t i = 0; i < sim.el.size(); ++i)
+      sim.el.position[i] += 2e-8 * Vec3(u(i, 7919), u(i, 104729), u(i, 1299709));
+    sim.compute_forces();
+    if (!asked) {
+      CHECK(sim.contact_loads.empty());
+      continue;
+    }
+    const auto& lower = bc->find("xz")->members;
+    const auto& upper = bc->find("y")->members;
+    CHECK(sim.contact_loads.size() == lower.size() + upper.size());
+    for (const auto& cl : sim.contact_loads) {
+      const auto i = static_cast<std::size_t>(cl.element);
+      const Vec3& f = sim.el.force[i];
+      const double r = sim.el.radius[i];
+      const bool on_lower = std::find(lower.begin(), lower.end(), cl.element) != lower.end();
+      INFO("element " << i);
+      if (on_lower) {
+        CHECK(cl.force == Vec3(-f.x(), 0.0, -f.z()));
+        CHECK(cl.arm == Vec3(-r, 0.0, 0.0));
+      } else {
+        CHECK(cl.force == Vec3(0.0, -f.y(), 0.0));
+        CHECK(cl.arm == Vec3(r, 0.0, 0.0));
+      }
+      CHECK(f.norm() > 0.0);
+    }
+  }
+}
+
+TEST_CASE("boundary: only active face groups are supports", "[boundary]") {
+  // Guards against: a held box group given a support record (no support plane) and a released
+  // face group still used as a support. Every element of a 3 x 3 x 3 lattice is held by a box
+  // group; the x- face group is released at t = 0.
+  RunConfig c = test::basic_config();
+  GroupSpec box;
+  box.name = "box";
+  box.region.kind = RegionKind::box;
+  box.region.min = Vec3::Constant(-1.0);
+  box.region.max = Vec3::Constant(1.0);
+  box.fix_translation = {true, true, true};
+  GroupSpec face = test::face_group("face", 0, -1, 1.2e-6, {true, true, true});
+  face.release_time = 0.0;
+  c.groups = {face, box};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  sim.record_contact_loads = true;
+  auto* bc =
+      static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+  for (std::size_t i = 0; i < sim.el.size(); ++i)
+    sim.el.position[i] += 1e-8 * Vec3(0.3 + 0.1 * static_cast<double>(i % 5), 0.2, -0.1);
+  sim.compute_forces();
+  CHECK(sim.contact_loads.size() == 9);  // the face group, not yet released
+  bc->prescribe(sim);                    // t = 0 = release_time
+  sim.compute_forces();
+  CHECK(sim.contact_loads.empty());
+  for (std::uint8_t m : sim.fixed) CHECK(m == 0x07);
+}
+
+TEST_CASE("boundary: a held component's velocity is zeroed when the group is set up",
+          "[boundary]") {
+  // Guards against: only x tested in the setup's velocity reset. A face group holding y only.
+  RunConfig c = test::basic_config();
+  c.groups = {test::face_group("y", 0, -1, 1.2e-6, {false, true, false})};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  for (auto& v : sim.el.velocity) v = Vec3(0.2, -0.1, 0.05);
+  auto* bc =
+      static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+  const auto& m = bc->find("y")->members;
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const bool held = std::find(m.begin(), m.end(), static_cast<Index>(i)) != m.end();
+    CHECK(sim.el.velocity[i] == (held ? Vec3(0.2, 0.0, 0.05) : Vec3(0.2, -0.1, 0.05)));
+  }
+}
+
+TEST_CASE("boundary: unbreakable groups flag their members only", "[boundary]") {
+  RunConfig c = test::basic_config();
+  GroupSpec g = test::face_group("grip", 0, -1, 1.2e-6, {true, true, true});
+  g.breakable = false;
+  GroupSpec other = test::face_group("other", 0, +1, 1.2e-6, {true, true, true});
+  c.groups = {g, other};
+  Simulation sim = test::make_sim(test::cubic_sample(3, 2e-6), c);
+  auto* bc =
+      static_cast<BoundaryStage*>(sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups)));
+  const auto& m = bc->find("grip")->members;
+  REQUIRE(m.size() == 9);
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const bool in = std::find(m.begin(), m.end(), static_cast<Index>(i)) != m.end();
+    CHECK(sim.unbreakable[i] == (in ? 1 : 0));
+  }
+}
+
+TEST_CASE("boundary: overlapping groups warn when one of them moves", "[boundary]") {
+  // Guards against: a warning for two fixed groups, none for one moving group, the wrong
+  // group named as the mover, "(the later group's)" when only one moves.
+  RunConfig c = test::basic_config();
+  const Sample s = test::cubic_sample(3, 2e-6);
+  GroupSpec fixed_a = test::face_group("fa", 0, -1, 1.2e-6, {true, true, true});
+  GroupSpec fixed_b = test::face_group("fb", 1, -1, 1.2e-6, {true, true, true});
+  GroupSpec moving = test::face_group("mv", 1, -1, 1.2e-6, {false, false, false});
+  moving.has_velocity = true;
+  moving.velocity = Vec3(0.1, 0, 0);
+  GroupSpec moving2 = moving;
+  moving2.name = "mv2";
+  {
+    Simulation sim = test::make_sim(s, c);
+    CHECK(BoundaryStage(sim, {fixed_a, fixed_b}).warnings().empty());
+  }
+  {
+    Simulation sim = test::make_sim(s, c);
+    const BoundaryStage b(sim, {moving, fixed_a});
+    REQUIRE(b.warnings().size() == 1);
+    const std::string w = b.warnings()[0];
+    INFO(w);
+    CHECK_THAT(w, Catch::Contains("share 3 elements"));
+    CHECK_THAT(w, Catch::Contains("there 'mv' imposes its motion and"));
+  }
+  {
+    Simulation sim = test::make_sim(s, c);
+    const BoundaryStage b(sim, {moving, moving2});
+    REQUIRE(b.warnings().size() == 1);
+    INFO(b.warnings()[0]);
+    CHECK_THAT(b.warnings()[0],
+               Catch::Contains("there 'mv2' imposes its motion (the later group's)"));
+  }
+}
+
+TEST_CASE("boundary: a rotating group without has_velocity does not translate", "[boundary]") {
+  // Guards against: the velocity used without has_velocity.
+  RunConfig c = test::basic_config();
+  GroupSpec g;
+  g.name = "spin";
+  g.has_rotation = true;
+  g.angular_rate = 0.0;
+  g.velocity = Vec3(5.0, 0, 0);  // not imposed: has_velocity is false
+  c.groups = {g};
+  Simulation sim = test::make_sim(test::cubic_sample(2, 2e-6), c);
+  sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+  for (int k = 0; k < 3; ++k) sim.advance();
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    CHECK((sim.el.position[i] - sim.position0[i]).norm() < 1e-20);
+    CHECK(sim.el.velocity[i].norm() < 1e-12);
+  }
+}

@@ -2,6 +2,7 @@
 // damping laws, stability guard, thread-count determinism.
 #include <omp.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -631,4 +632,246 @@ TEST_CASE("integrator: run() starts from the loads of the initial state", "[inte
   CHECK(b.step == 1);
   CHECK(b.el.position[1] == a.el.position[1]);
   CHECK(b.el.velocity[1] == a.el.velocity[1]);
+}
+
+// ---- mutation audit: run loop, guard, damping at rest, state and assemble ----
+
+TEST_CASE("integrator: local damping leaves the load of an element at rest undamped",
+          "[integrator][damping]") {
+  // Guards against: sign(0) taken as +1 or -1 in F - alpha |F| sign(v). From rest the first
+  // half kick is the undamped h F/m, so one step moves the stretched element by dt^2/2 F/m.
+  RunConfig c = basic_config();
+  c.integrator.damping = DampingKind::local;
+  c.integrator.alpha = 0.5;
+  Simulation sim = axial_oscillator(c);
+  sim.el.position[1].x() += 1e-4 * sim.beams.ref[0].length0;
+  sim.compute_forces();
+  const double f0 = sim.el.force[1].x();
+  REQUIRE(f0 < 0.0);
+  const double x0 = sim.el.position[1].x();
+  sim.advance();
+  CHECK(sim.el.position[1].x() - x0 ==
+        Approx(0.5 * sim.dt * sim.dt * f0 / sim.el.mass[1]).epsilon(1e-9));
+}
+
+TEST_CASE("integrator: the guard catches a non-finite spin or position", "[integrator][guard]") {
+  // Guards against: the guard testing only the velocity, state_is_finite skipping the
+  // orientation or the angular velocity.
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-12;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  CHECK_NOTHROW(sim.check_stability());
+  sim.el.angular_velocity[0] = Vec3(0, kNaN, 0);
+  CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("non-finite"));
+  CHECK_FALSE(sim.state_is_finite());
+  sim.el.angular_velocity[0].setZero();
+  sim.el.position[0] = Vec3(0, 0, kNaN);
+  CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("non-finite"));
+  CHECK_FALSE(sim.state_is_finite());
+  sim.el.position[0].setZero();
+  sim.el.orientation[0].coeffs() = Eigen::Vector4d(kNaN, 0, 0, 1);
+  CHECK_FALSE(sim.state_is_finite());
+  sim.el.orientation[0] = Quat::Identity();
+  CHECK(sim.state_is_finite());
+}
+
+TEST_CASE("integrator: the guard trips only above its speed", "[integrator][guard]") {
+  // Guards against: a speed equal to the threshold reported as a runaway (the check is "a
+  // speed above the guard threshold", simulation.hpp).
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-12;
+  c.integrator.max_speed = 5.0;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  sim.el.velocity[0] = Vec3(0, 0, 5.0);
+  CHECK_NOTHROW(sim.check_stability());
+  sim.el.velocity[0] = Vec3(0, 0, 5.0000001);
+  CHECK_THROWS_WITH(sim.check_stability(), Catch::Contains("runaway"));
+}
+
+TEST_CASE("integrator: the guard message blames the time step only above 0.3 x the estimate",
+          "[integrator][guard]") {
+  // Guards against: the cause chosen without the dt / dt_stable ratio.
+  RunConfig c = basic_config();
+  c.integrator.max_speed = 1.0;
+  for (const double safety : {0.1, 0.5}) {
+    c.integrator.safety = safety;
+    Simulation sim = axial_oscillator(c);
+    sim.el.velocity[1] = Vec3(2.0, 0, 0);
+    try {
+      sim.check_stability();
+      FAIL("no NumericalError");
+    } catch (const NumericalError& e) {
+      const std::string msg = e.what();
+      INFO(msg);
+      CHECK_THAT(msg, Catch::Contains(safety < 0.3 ? "the time step looks safe"
+                                                   : "the time step is the likely cause"));
+    }
+  }
+}
+
+TEST_CASE("integrator: the guard speed uses the element density", "[integrator][guard]") {
+  // Guards against: the material density instead of the element density (material density /
+  // volume fraction, DESIGN.md 3.1) in the bar wave speed sqrt(E / rho).
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-12;
+  Sample s = test::list_sample({Vec3::Zero()}, {1e-6}, {});
+  s.report.volume_fraction = 0.5;
+  Simulation sim = make_sim(s, c);
+  CHECK(sim.guard_speed() == Approx(0.2 * std::sqrt(100e9 / (2200.0 / 0.5))).epsilon(1e-12));
+}
+
+TEST_CASE("integrator: run stops at max_time and reports steps and time", "[integrator]") {
+  // Guards against: a strict time > max_time test (one step too many) and max_time ignored.
+  // dt = 0.25 s is exact in binary: the time reaches 1.0 exactly after 4 steps.
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 0.25;
+  c.stop.max_steps = 100;
+  c.stop.max_time = 1.0;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  const RunResult r = sim.run();
+  CHECK(r.stop_reason == "max_time");
+  CHECK(r.steps == 4);
+  CHECK(r.time == 1.0);
+  // max_steps first when both are reached on the same step
+  c.stop.max_steps = 3;
+  Simulation sim2 = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  const RunResult r2 = sim2.run();
+  CHECK(r2.stop_reason == "max_steps");
+  CHECK(r2.steps == 3);
+  CHECK(r2.time == 0.75);
+}
+
+TEST_CASE("integrator: an interrupt flag stops the run before the next step", "[integrator]") {
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-12;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  std::atomic<bool> flag{true};
+  sim.interrupt = &flag;
+  const RunResult r = sim.run();
+  CHECK(r.stop_reason == "interrupted");
+  CHECK(r.steps == 0);
+}
+
+TEST_CASE("integrator: curve rows and snapshots at their intervals and once at the end",
+          "[integrator]") {
+  // Guards against: the last row or snapshot written twice when the last step is an output
+  // step, snapshots off by a step. Rows at step 0, every curve_every and the last step;
+  // snapshots at step 0, every field_every and the last step.
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-12;
+  c.output.curve_every = 2;
+  c.output.field_every = 3;
+  for (const std::int64_t last : {6, 7}) {
+    c.stop.max_steps = last;
+    Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+    std::vector<std::int64_t> rows, snaps;
+    sim.on_output = [&](const Simulation& s) { rows.push_back(s.step); };
+    sim.on_snapshot = [&](const Simulation& s) { snaps.push_back(s.step); };
+    sim.run();
+    INFO("max_steps " << last);
+    if (last == 6) {
+      CHECK(rows == std::vector<std::int64_t>{0, 2, 4, 6});
+      CHECK(snaps == std::vector<std::int64_t>{0, 3, 6});
+    } else {
+      CHECK(rows == std::vector<std::int64_t>{0, 2, 4, 6, 7});
+      CHECK(snaps == std::vector<std::int64_t>{0, 3, 6, 7});
+    }
+  }
+}
+
+TEST_CASE("integrator: no snapshot is written from a state that blew up", "[integrator][guard]") {
+  // Guards against: no guard before a snapshot, and the blow-up snapshot taken of a
+  // non-finite state. Element 0 turns NaN at the end of step 5, the guard interval is never
+  // reached: with a snapshot every step the guard stops the run at step 5; with snapshots at
+  // the ends only the final check stops it, and the last snapshot is the initial one.
+  RunConfig c = basic_config();
+  c.integrator.guard_interval = 1000;
+  c.output.curve_every = 1000;
+  c.stop.max_steps = 20;
+  for (const std::int64_t field_every : {1, 0}) {
+    c.output.field_every = field_every;
+    Simulation sim = make_sim(test::cubic_sample(2, 2e-6), c);
+    sim.add_stage(std::make_unique<PoisonAt>(5));
+    int snaps = 0, bad = 0;
+    sim.on_snapshot = [&](const Simulation& s) {
+      ++snaps;
+      if (!s.state_is_finite()) ++bad;
+    };
+    std::int64_t stopped_at = -1;
+    try {
+      sim.run();
+    } catch (const NumericalError&) {
+      stopped_at = sim.step;
+    }
+    INFO("field_every " << field_every << ", snapshots " << snaps);
+    CHECK(bad == 0);
+    CHECK(stopped_at == (field_every == 1 ? 5 : 20));
+    CHECK(snaps == (field_every == 1 ? 5 : 1));  // steps 0-4, or step 0
+  }
+}
+
+TEST_CASE("integrator: auto time step errors name the cause", "[integrator]") {
+  // Guards against: the two messages swapped (no beam at all / no usable beam).
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = true;
+  CHECK_THROWS_WITH(make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c),
+                    Catch::Contains("needs at least one beam"));
+  auto s = test::list_sample({Vec3::Zero(), Vec3(2e-6, 0, 0)}, {1e-6, 1e-6}, {{0, 1}});
+  State st = assemble(s, c.material, c.beam);
+  st.beams.intact[0] = 0;  // the only beam broken: no estimate
+  CHECK_THROWS_WITH(Simulation(std::move(st.elements), std::move(st.beams), c),
+                    Catch::Contains("no usable beam stiffness"));
+}
+
+TEST_CASE("integrator: intact_count counts the unbroken beams", "[integrator][state]") {
+  RunConfig c = basic_config();
+  State st = assemble(test::cubic_sample(2, 2e-6), c.material, c.beam);
+  REQUIRE(st.beams.size() == 12);
+  CHECK(st.beams.intact_count() == 12);
+  st.beams.intact[3] = 0;
+  st.beams.intact[7] = 0;
+  CHECK(st.beams.intact_count() == 10);
+}
+
+TEST_CASE("integrator: assemble checks the volume fraction and saved beam refs",
+          "[integrator][sample]") {
+  // Guards against: a zero volume fraction accepted (infinite density), saved beam refs of
+  // another count accepted, and a saved ref keeping its stored radius instead of the deck's
+  // radius_ratio x mean radius.
+  RunConfig c = basic_config();
+  Sample s = test::list_sample({Vec3::Zero(), Vec3(3e-6, 0, 0)}, {1e-6, 2e-6}, {{0, 1}});
+  s.report.volume_fraction = 0.0;
+  CHECK_THROWS_AS(assemble(s, c.material, c.beam), UserError);
+  s.report.volume_fraction = 1.0;
+  BeamRef saved = make_beam_ref(assemble(s, c.material, c.beam).elements, 0, 1, 0.9);
+  s.beam_refs = {saved, saved};
+  CHECK_THROWS(assemble(s, c.material, c.beam));
+  s.beam_refs = {saved};
+  const State st = assemble(s, c.material, c.beam);
+  CHECK(st.beams.ref[0].radius == Approx(0.5 * 0.5 * (1e-6 + 2e-6)).epsilon(1e-14));
+  CHECK(st.beams.ref[0].length0 == saved.length0);
+}
+
+TEST_CASE("integrator: a rotation just under 0.02 rad per step keeps the exact angle",
+          "[integrator]") {
+  // Guards against: a wrong coefficient in the Taylor series of sin(h)/|w| (largest at the
+  // top of the series' range). |w| dt = 0.0199 rad per step, 5 000 steps about one axis:
+  // the exponential map composes exactly, q = exp(w t / 2). With 1/60 for 1/120 in the
+  // sin(h) series the angle is 8e-9 rad off after these steps.
+  RunConfig c = basic_config();
+  c.integrator.auto_time_step = false;
+  c.integrator.time_step = 1e-3;
+  Simulation sim = make_sim(test::list_sample({Vec3::Zero()}, {1e-6}, {}), c);
+  const Vec3 axis = Vec3(1, 2, -0.5).normalized();
+  sim.el.angular_velocity[0] = 19.9 * axis;
+  const int n = 5000;
+  for (int k = 0; k < n; ++k) sim.advance();
+  const Quat expected(Eigen::AngleAxisd(19.9 * n * 1e-3, axis));
+  CHECK(sim.el.orientation[0].angularDistance(expected) < 1e-10);
 }

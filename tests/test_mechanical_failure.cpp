@@ -415,3 +415,339 @@ TEST_CASE("mechanical: relaxation waits for balanced grips and makes the asked i
     CHECK(t->records().back().strain == Approx(2 * spec.increment).epsilon(1e-12));
   }
 }
+
+// ---- mutation audit: setup checks, start field, relaxation bookkeeping ----
+
+namespace {
+
+// Index of the rod element at layer i, y = a (j - 1), z = a (k - 1).
+std::size_t rod_index(int i, int j, int k) { return static_cast<std::size_t>((i * 3 + j) * 3 + k); }
+
+}  // namespace
+
+TEST_CASE("mechanical: grips that leave no gauge or select nothing are refused", "[mechanical]") {
+  // Guards against: a gauge of one diameter accepted, one empty grip accepted, a tensile test
+  // without lateral-surface elements accepted.
+  RunConfig c = test::basic_config();
+  {
+    // Grips of 2.2 a on a rod 6 a long: 1.6 a between them, under two mean diameters (2 a).
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    TestSpec spec = rod_spec(TestKind::bending, LoadingMethod::loading);
+    spec.grip_thickness = 2.2 * kRodA;
+    CHECK_THROWS_WITH(MechanicalTestStage(sim, spec, kRodR),
+                      Catch::Contains("make the grips thinner"));
+    spec.grip_thickness = 1.6 * kRodA;  // 2.8 a between the grips: accepted
+    CHECK_NOTHROW(MechanicalTestStage(sim, spec, kRodR));
+  }
+  {
+    // A large element beyond the right end: the right grip's slab holds no centre.
+    Sample s = rod(6, kRodA);
+    s.position.emplace_back(6.5 * kRodA, 0.0, 0.0);
+    s.radius.push_back(2.0 * kRodA);
+    Simulation sim = test::make_sim(s, c);
+    CHECK_THROWS_WITH(
+        MechanicalTestStage(sim, rod_spec(TestKind::bending, LoadingMethod::loading), kRodR),
+        Catch::Contains("a grip selects no element"));
+  }
+  {
+    // No centre within a middle part of zero length.
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::loading);
+    spec.middle_fraction = 0.0;
+    CHECK_THROWS_WITH(MechanicalTestStage(sim, spec, kRodR),
+                      Catch::Contains("test.middle_fraction"));
+  }
+}
+
+TEST_CASE("mechanical: bending and torsion grips are clamped", "[mechanical]") {
+  RunConfig c = test::basic_config();
+  for (const TestKind kind : {TestKind::bending, TestKind::torsion}) {
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    MechanicalTestStage t(sim, rod_spec(kind, LoadingMethod::loading), kRodR);
+    for (Index i : t.left()) CHECK(sim.fixed[static_cast<std::size_t>(i)] == Simulation::kFixAll);
+    for (Index i : t.right()) CHECK(sim.fixed[static_cast<std::size_t>(i)] == Simulation::kFixAll);
+    CHECK(sim.fixed[rod_index(2, 1, 1)] == 0);
+  }
+}
+
+TEST_CASE("mechanical: loading starts from the pure bending and torsion velocity fields",
+          "[mechanical]") {
+  // Guards against: a wrong curvature rate or deflection sign in the start field. Bending at
+  // surface strain rate e' (kappa' = e' / R): a section at xi = x - x_mid turns at kappa' xi
+  // about z and the axis deflects at v_y = kappa'/2 (xi^2 - (sep0/2)^2), whose slope is the
+  // section's rotation rate. Torsion: a section turns at (e' / R) xi about x.
+  RunConfig c = test::basic_config();
+  const double rate = 1e4;
+  const double sep0 = 5.0 * kRodA;  // one layer of centres per grip, at x = 0 and 5 a
+  const double x_mid = 2.5 * kRodA;
+  {
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    MechanicalTestStage t(sim, rod_spec(TestKind::bending, LoadingMethod::loading), kRodR);
+    const double kr = rate / kRodR;
+    for (const int layer : {1, 2, 4}) {
+      const std::size_t i = rod_index(layer, 1, 2);  // y = 0, z = a
+      const double xi = kRodA * layer - x_mid;
+      INFO("layer " << layer);
+      CHECK(sim.el.velocity[i].y() ==
+            Approx(0.5 * kr * (xi * xi - 0.25 * sep0 * sep0)).epsilon(1e-12));
+      CHECK(sim.el.angular_velocity[i].z() == Approx(kr * xi).epsilon(1e-12));
+      CHECK(sim.el.velocity[i].x() == 0.0);
+      // an element at y = a also moves axially: v_x = -omega_z y
+      const std::size_t j = rod_index(layer, 2, 1);
+      CHECK(sim.el.velocity[j].x() == Approx(-kr * xi * kRodA).epsilon(1e-12));
+    }
+  }
+  {
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    MechanicalTestStage t(sim, rod_spec(TestKind::torsion, LoadingMethod::loading), kRodR);
+    const std::size_t i = rod_index(1, 2, 1);  // x = a, y = a, z = 0
+    const double w = rate / kRodR * (kRodA - x_mid);
+    CHECK(sim.el.angular_velocity[i].x() == Approx(w).epsilon(1e-12));
+    CHECK(sim.el.velocity[i].z() == Approx(w * kRodA).epsilon(1e-12));
+    CHECK(sim.el.velocity[i].y() == 0.0);
+  }
+}
+
+TEST_CASE("mechanical: each relaxation increment moves the interior by the strain step",
+          "[mechanical]") {
+  // Guards against: the affine guess of an increment built from the total strain instead of
+  // the step. Tensile: x - x_mid grows by (1 + increment) per increment; bending: a section
+  // at xi on the axis plane turns to kappa xi, kappa = lambda / R.
+  RunConfig c = test::basic_config();
+  const double x_mid = 2.5 * kRodA;
+  {
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::relaxation);
+    spec.increments = 3;
+    MechanicalTestStage t(sim, spec, kRodR);
+    const std::size_t i = rod_index(1, 0, 0);
+    const double d0 = sim.position0[i].x() - x_mid;
+    CHECK(sim.el.position[i].x() - x_mid == Approx(d0 * (1 + spec.increment)).epsilon(1e-12));
+    for (std::int64_t s = 1; s <= 3 && t.records().empty(); ++s) {
+      sim.step = s;
+      set_grip_forces(sim, t, 2.0, -2.0);
+      t.after_forces(sim);
+    }
+    REQUIRE(t.records().size() == 1);
+    ++sim.step;
+    t.prescribe(sim);  // the second increment
+    CHECK(sim.el.position[i].x() - x_mid ==
+          Approx(d0 * (1 + spec.increment) * (1 + spec.increment)).epsilon(1e-12));
+    const std::size_t g = static_cast<std::size_t>(t.right().front());
+    CHECK(sim.el.position[g].x() - sim.position0[g].x() ==
+          Approx(0.5 * 2 * spec.increment * 5.0 * kRodA).epsilon(1e-12));
+  }
+  {
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    TestSpec spec = rod_spec(TestKind::bending, LoadingMethod::relaxation);
+    spec.increments = 3;
+    MechanicalTestStage t(sim, spec, kRodR);
+    const std::size_t i = rod_index(1, 1, 2);  // y = 0, z = a
+    const double xi = kRodA - x_mid;
+    auto turned = [&](double lambda) {
+      return sim.el.orientation[i].angularDistance(
+          Quat(Eigen::AngleAxisd(lambda / kRodR * xi, Vec3::UnitZ())));
+    };
+    CHECK(turned(spec.increment) < 1e-12);
+    sim.step = 1;
+    set_grip_forces(sim, t, 0.0, 0.0);  // no load, balanced: settled
+    t.after_forces(sim);
+    REQUIRE(t.records().size() == 1);
+    sim.step = 2;
+    t.prescribe(sim);
+    CHECK(turned(2 * spec.increment) < 1e-12);
+  }
+}
+
+TEST_CASE("mechanical: an unsettled relaxation increment ends at its step budget", "[mechanical]") {
+  // Guards against: the budget counted from step 0 instead of the increment's first step, a
+  // budget one check late, unconverged increments not counted or flagged converged, the
+  // progress of relaxation one increment ahead. Grips loaded 3 and 1 (never balanced); checks
+  // every 10 steps, 40 steps per increment: records at step 40 (increment 1 from step 0) and
+  // 90 (increment 2 from step 41).
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::relaxation);
+  spec.increments = 3;
+  spec.check_interval = 10;
+  spec.max_relax_steps = 40;
+  MechanicalTestStage t(sim, spec, kRodR);
+  CHECK(t.progress(sim) == Approx(spec.increment / spec.max_strain).epsilon(1e-12));
+  for (std::int64_t s = 1; s <= 100; ++s) {
+    sim.step = s;
+    t.prescribe(sim);
+    if (s == 41) {  // the second increment started
+      CHECK(t.progress(sim) == Approx(1.0 / 3.0).epsilon(1e-12));
+    }
+    set_grip_forces(sim, t, 3.0, -1.0);
+    t.after_forces(sim);
+  }
+  REQUIRE(t.records().size() == 2);
+  CHECK(t.records()[0].step == 40);
+  CHECK(t.records()[1].step == 90);
+  CHECK_FALSE(t.records()[0].converged);
+  CHECK_FALSE(t.records()[1].converged);
+  CHECK(t.result().unconverged == 2);
+}
+
+TEST_CASE("mechanical: compression after a crack is no failure", "[mechanical]") {
+  // Guards against: failure declared without a positive peak (stress < stop_drop x 0).
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  MechanicalTestStage t(sim, rod_spec(TestKind::tensile, LoadingMethod::loading), kRodR);
+  sim.beams.intact[0] = 0;
+  set_grip_forces(sim, t, -2.0, 2.0);  // the sample pushes both grips out: load -2
+  t.after_forces(sim);
+  REQUIRE(t.records().size() == 1);
+  REQUIRE(t.records().back().stress < 0.0);
+  std::string reason;
+  CHECK_FALSE(t.wants_stop(sim, reason));
+  CHECK_FALSE(t.result().failed);
+}
+
+TEST_CASE("mechanical: loading records every check_interval steps", "[mechanical]") {
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::loading);
+  spec.check_interval = 3;
+  MechanicalTestStage t(sim, spec, kRodR);
+  for (std::int64_t s = 1; s <= 7; ++s) {
+    sim.step = s;
+    set_grip_forces(sim, t, 1.0, -1.0);
+    t.after_forces(sim);
+  }
+  REQUIRE(t.records().size() == 2);
+  CHECK(t.records()[0].step == 3);
+  CHECK(t.records()[1].step == 6);
+}
+
+TEST_CASE("mechanical: the lateral strain is that of the middle lateral surface", "[mechanical]") {
+  // Guards against: lateral elements taken over the whole gauge, or the outer surface tested
+  // without the element radius (DESIGN.md 3.6: mean radial strain of the lateral-surface
+  // elements in the middle part).
+  RunConfig c = test::basic_config();
+  {
+    // middle_fraction 0.2 of a 6 a rod: |x - 2.5 a| <= 0.6 a, the layers at 2 a and 3 a.
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::loading);
+    spec.middle_fraction = 0.2;
+    MechanicalTestStage t(sim, spec, kRodR);
+    set_grip_forces(sim, t, 1.0, -1.0);
+    for (auto& p : sim.el.position) {
+      const double layer = p.x() / kRodA;
+      const double e = (layer > 1.5 && layer < 3.5) ? 2e-3 : 1e-3;
+      p.y() *= 1.0 + e;
+      p.z() *= 1.0 + e;
+    }
+    t.after_forces(sim);
+    REQUIRE(t.records().size() == 1);
+    CHECK(t.records()[0].lateral_strain == Approx(2e-3).epsilon(1e-9));
+  }
+  {
+    // Cylinder radius 2 a: the surface band is rho + r >= R - 1.5 r_mean = 1.25 a, which holds
+    // the edge (rho = a) and corner (rho = sqrt 2 a) columns.
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    MechanicalTestStage t(sim, rod_spec(TestKind::tensile, LoadingMethod::loading), 2.0 * kRodA);
+    set_grip_forces(sim, t, 1.0, -1.0);
+    for (auto& p : sim.el.position) {
+      const bool corner = p.y() != 0.0 && p.z() != 0.0;
+      const double e = corner ? 3e-3 : 1e-3;
+      p.y() *= 1.0 + e;
+      p.z() *= 1.0 + e;
+    }
+    t.after_forces(sim);
+    REQUIRE(t.records().size() == 1);
+    CHECK(t.records()[0].lateral_strain == Approx(2e-3).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("mechanical: only a tensile test reports E_M and nu_M", "[mechanical]") {
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  MechanicalTestStage t(sim, rod_spec(TestKind::bending, LoadingMethod::loading), kRodR);
+  sim.time = 1e-9;
+  t.prescribe(sim);  // lambda = 1e-5
+  set_grip_forces(sim, t, 0.0, 0.0);
+  for (Index i : t.right())
+    sim.el.torque[static_cast<std::size_t>(i)].z() = -1.0 / t.right().size();
+  for (Index i : t.left()) sim.el.torque[static_cast<std::size_t>(i)].z() = 1.0 / t.left().size();
+  t.after_forces(sim);
+  REQUIRE(t.records().size() == 1);
+  const TestResult r = t.result();
+  const double stress = kRodR / (0.25 * std::numbers::pi * std::pow(kRodR, 4));
+  CHECK(r.modulus == Approx(stress / 1e-5).epsilon(1e-9));
+  CHECK(r.young_modulus == 0.0);
+  CHECK(r.poisson_ratio == 0.0);
+}
+
+TEST_CASE("mechanical: a test needs a test type and a cylinder sample", "[mechanical]") {
+  RunConfig c = test::basic_config();
+  const Sample s = rod(6, kRodA);
+  CHECK_THROWS_WITH(run_mechanical_test(s, c), Catch::Contains("no mechanical test set"));
+  c.test = rod_spec(TestKind::tensile, LoadingMethod::loading);
+  ShapeSpec shape;
+  shape.kind = ShapeKind::box;
+  shape.size = Vec3(6, 3, 3) * kRodA;
+  shape.radius = kRodR;
+  {
+    Simulation sim = test::make_sim(s, c);
+    CHECK_THROWS_WITH(setup_scene(sim, shape), Catch::Contains("need a cylinder"));
+  }
+  shape.kind = ShapeKind::cylinder;
+  shape.radius = 0.0;
+  {
+    Simulation sim = test::make_sim(s, c);
+    CHECK_THROWS_WITH(setup_scene(sim, shape), Catch::Contains("need a cylinder"));
+  }
+  shape.radius = kRodR;
+  {
+    Simulation sim = test::make_sim(s, c);
+    CHECK_NOTHROW(setup_scene(sim, shape));
+    CHECK(sim.find_stage<MechanicalTestStage>() != nullptr);
+  }
+}
+
+TEST_CASE("mechanical: relaxed bending grips follow their free axial motion", "[mechanical]") {
+  // Guards against: relaxation grips left where they were while their axial offset moves.
+  // Net axial force F on the right grip (mass M), no damping: after one after_forces and one
+  // prescribe the grip is shifted by dt^2 F / M, the left one not at all.
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  TestSpec spec = rod_spec(TestKind::bending, LoadingMethod::relaxation);
+  spec.check_interval = 1000;
+  MechanicalTestStage t(sim, spec, kRodR);
+  double mass = 0.0;
+  for (Index i : t.right()) mass += sim.el.mass[static_cast<std::size_t>(i)];
+  const std::size_t r = static_cast<std::size_t>(t.right().front());
+  const std::size_t l = static_cast<std::size_t>(t.left().front());
+  const Vec3 r0 = sim.el.position[r], l0 = sim.el.position[l];
+  const double F = 1e-3;
+  sim.step = 1;
+  set_grip_forces(sim, t, 0.0, F);
+  t.after_forces(sim);
+  sim.step = 2;
+  t.prescribe(sim);
+  CHECK(sim.el.position[r].x() - r0.x() == Approx(sim.dt * sim.dt * F / mass).epsilon(1e-9));
+  CHECK((sim.el.position[r] - r0).tail<2>().norm() < 1e-20);
+  CHECK(sim.el.position[l] == l0);
+}
+
+TEST_CASE("mechanical: relaxation makes no equilibrium check at step 0", "[mechanical]") {
+  // Guards against: the initial evaluation (step 0, before any relaxation) taken as a check:
+  // its load would become the reference, and the first real check could pass on it. Checks
+  // every step, the same balanced load throughout: the first record is at step 2 (step 1
+  // compares with no earlier check).
+  RunConfig c = test::basic_config();
+  Simulation sim = test::make_sim(rod(6, kRodA), c);
+  TestSpec spec = rod_spec(TestKind::tensile, LoadingMethod::relaxation);
+  spec.increments = 3;
+  MechanicalTestStage t(sim, spec, kRodR);
+  for (std::int64_t s = 0; s <= 2; ++s) {
+    sim.step = s;
+    set_grip_forces(sim, t, 2.0, -2.0);
+    t.after_forces(sim);
+    CHECK(t.records().size() == (s < 2 ? 0u : 1u));
+  }
+  REQUIRE_FALSE(t.records().empty());
+  CHECK(t.records()[0].step == 2);
+}
