@@ -17,6 +17,7 @@
 
 #include "core/sample/sample.hpp"
 #include "core/scene/assemble.hpp"
+#include "core/scene/boundary.hpp"
 #include "core/scene/mechanical_test.hpp"
 #include "core/scene/scene.hpp"
 #include "io/deck.hpp"
@@ -750,4 +751,101 @@ TEST_CASE("mechanical: relaxation makes no equilibrium check at step 0", "[mecha
   }
   REQUIRE_FALSE(t.records().empty());
   CHECK(t.records()[0].step == 2);
+}
+
+// The grips' stored velocities are the time derivative of their imposed motion (loading at
+// a strain rate), so velocity fields and the kinetic energy show them moving: tensile grips
+// at ±rate sep0 / 2 along x (their x is held, and the integrator's kick zeroes held
+// components, so the velocity is set after it), bending and torsion grips turning at
+// ±grip_angle(rate) about z or x through their centroids. Checked against the grips' own
+// motion: over one step each grip element moves by dt × its velocity, to O(ω dt) for the
+// turning ones.
+TEST_CASE("mechanical: loading grips carry the velocity of their imposed motion", "[mechanical]") {
+  for (const TestKind kind : {TestKind::tensile, TestKind::bending, TestKind::torsion}) {
+    RunConfig c = test::basic_config();
+    TestSpec spec = rod_spec(kind, LoadingMethod::loading);
+    c.test = spec;
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    auto* t = static_cast<MechanicalTestStage*>(
+        sim.add_stage(std::make_unique<MechanicalTestStage>(sim, spec, kRodR)));
+    const double sep0 = t->separation0();
+    const double turn = 0.5 * spec.strain_rate * sep0 / kRodR;  // rad/s, right grip
+    const Vec3 axis = kind == TestKind::bending ? Vec3::UnitZ() : Vec3::UnitX();
+    // From the start (the loading's initial velocity field).
+    for (int g = 0; g < 2; ++g)
+      for (const Index idx : g == 0 ? t->left() : t->right()) {
+        const auto i = static_cast<std::size_t>(idx);
+        const double sign = g == 0 ? -1.0 : 1.0;
+        if (kind == TestKind::tensile)
+          CHECK(sim.el.velocity[i].x() == Approx(sign * 0.5 * spec.strain_rate * sep0));
+        else
+          CHECK((sim.el.angular_velocity[i] - sign * turn * axis).norm() < 1e-12 * turn);
+      }
+    sim.compute_forces();
+    for (int n = 0; n < 4; ++n) {
+      const std::vector<Vec3> before = sim.el.position;
+      sim.advance();
+      INFO("test " << static_cast<int>(kind) << ", step " << sim.step);
+      for (int g = 0; g < 2; ++g) {
+        const double sign = g == 0 ? -1.0 : 1.0;
+        for (const Index idx : g == 0 ? t->left() : t->right()) {
+          const auto i = static_cast<std::size_t>(idx);
+          const Vec3 v = sim.el.velocity[i];
+          const Vec3 moved = (sim.el.position[i] - before[i]) / sim.dt;
+          if (kind == TestKind::tensile) {
+            CHECK(v.x() == Approx(sign * 0.5 * spec.strain_rate * sep0).epsilon(1e-12));
+            CHECK(moved.x() == Approx(v.x()).epsilon(1e-9));
+          } else {
+            CHECK((sim.el.angular_velocity[i] - sign * turn * axis).norm() < 1e-12 * turn);
+            CHECK((moved - v).norm() < 1e-6 * turn * kRodR);
+          }
+        }
+      }
+    }
+    // The kinetic energy counts them: at least the grips' ½ m v².
+    double grips = 0.0;
+    for (const Index idx : t->right()) {
+      const auto i = static_cast<std::size_t>(idx);
+      grips += 0.5 * sim.el.mass[i] * sim.el.velocity[i].squaredNorm();
+    }
+    CHECK(grips > 0.0);
+    CHECK(sim.kinetic_energy() >= grips);
+  }
+}
+
+// A boundary group released during a test rebuilds the boundary masks from the groups; the
+// test's grips keep theirs (x held in tension, everything in bending), so they stay where
+// the loading puts them.
+TEST_CASE("mechanical: releasing a boundary group keeps the grips' constraints",
+          "[mechanical][boundary]") {
+  for (const TestKind kind : {TestKind::tensile, TestKind::bending}) {
+    RunConfig c = test::basic_config();
+    TestSpec spec = rod_spec(kind, LoadingMethod::loading);
+    c.test = spec;
+    GroupSpec side = test::face_group("side", 1, -1, 0.6 * kRodA, {false, true, false});
+    Simulation sim = test::make_sim(rod(6, kRodA), c);
+    side.release_time = 1.5 * sim.dt;
+    c.groups = {side};
+    sim.add_stage(std::make_unique<BoundaryStage>(sim, c.groups));
+    auto* t = static_cast<MechanicalTestStage*>(
+        sim.add_stage(std::make_unique<MechanicalTestStage>(sim, spec, kRodR)));
+    const std::uint8_t grip_mask = kind == TestKind::tensile ? 0x01 : Simulation::kFixAll;
+    sim.compute_forces();
+    for (int n = 0; n < 4; ++n) sim.advance();  // released at step 2
+    INFO("test " << static_cast<int>(kind));
+    for (const auto* grip : {&t->left(), &t->right()})
+      for (const Index idx : *grip) {
+        const auto i = static_cast<std::size_t>(idx);
+        CHECK((sim.fixed[i] & grip_mask) == grip_mask);
+      }
+    // The released group holds nothing any more (its members off the grips are free).
+    CHECK(sim.fixed[rod_index(2, 0, 1)] == 0);
+    // Tension: the grips at ±rate t sep0 / 2 from where they started.
+    if (kind == TestKind::tensile)
+      for (const Index idx : t->right()) {
+        const auto i = static_cast<std::size_t>(idx);
+        CHECK(sim.el.position[i].x() - sim.position0[i].x() ==
+              Approx(0.5 * spec.strain_rate * sim.time * t->separation0()).epsilon(1e-9));
+      }
+  }
 }

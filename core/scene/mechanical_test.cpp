@@ -68,10 +68,7 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   cr0_ = centroid(sim.el, right_);
   sep0_ = cr0_.x() - cl0_.x();
   q0_ = sim.el.orientation;
-  // Grip degrees of freedom: tensile prescribes x only; bending and torsion clamp the grips.
-  const std::uint8_t mask = spec.kind == TestKind::tensile ? 0x01 : Simulation::kFixAll;
-  for (Index i : left_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
-  for (Index i : right_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
+  hold_grips(sim);
   for (Index i : left_) grip_mass_[0] += sim.el.mass[static_cast<std::size_t>(i)];
   for (Index i : right_) grip_mass_[1] += sim.el.mass[static_cast<std::size_t>(i)];
   if (spec.method == LoadingMethod::relaxation) {
@@ -82,6 +79,29 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   }
 }
 
+// Grip degrees of freedom: tensile prescribes x only; bending and torsion clamp the grips.
+// Applied at setup and again before every step: a boundary group released during the test
+// rebuilds the masks from the boundary groups alone (BoundaryStage::apply_masks).
+void MechanicalTestStage::hold_grips(Simulation& sim) const {
+  const std::uint8_t mask = spec_.kind == TestKind::tensile ? 0x01 : Simulation::kFixAll;
+  for (Index i : left_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
+  for (Index i : right_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
+}
+
+// Tensile loading: the grips move apart at ±rate sep0 / 2 along x. Their x is held, and the
+// integrator's kick zeroes held components, so this is set after the kick (constrain) and at
+// the start, for velocity fields and the kinetic energy; the motion itself is set_strain's.
+void MechanicalTestStage::set_tensile_grip_velocity(Simulation& sim) const {
+  const double v = 0.5 * spec_.strain_rate * sep0_;
+  for (Index i : left_) sim.el.velocity[static_cast<std::size_t>(i)].x() = -v;
+  for (Index i : right_) sim.el.velocity[static_cast<std::size_t>(i)].x() = v;
+}
+
+void MechanicalTestStage::constrain(Simulation& sim) {
+  if (!done_ && spec_.method == LoadingMethod::loading && spec_.kind == TestKind::tensile)
+    set_tensile_grip_velocity(sim);
+}
+
 void MechanicalTestStage::start_loading(Simulation& sim) {
   // The time derivative of set_strain's affine field at λ̇ = strain_rate: the interior moves
   // with the grips from the first step instead of being hit by them.
@@ -90,6 +110,7 @@ void MechanicalTestStage::start_loading(Simulation& sim) {
   if (spec_.kind == TestKind::tensile) {
     for (std::size_t i = 0; i < el.size(); ++i)
       if (!(sim.fixed[i] & 0x01)) el.velocity[i].x() = rate * (el.position[i].x() - x_mid_);
+    set_tensile_grip_velocity(sim);
     return;
   }
   // Each cross-section turns about its centre at the rate interpolated between the grips;
@@ -107,6 +128,16 @@ void MechanicalTestStage::start_loading(Simulation& sim) {
     el.velocity[i] = omega.cross(el.position[i] - Vec3(el.position[i].x(), 0.0, 0.0));
     if (bending) el.velocity[i].y() += 0.5 * kappa_rate * (xi * xi - 0.25 * sep0_ * sep0_);
     el.angular_velocity[i] = omega;
+  }
+  // The grips turn rigidly about their centroids (as set_strain keeps them doing).
+  for (int g = 0; g < 2; ++g) {
+    const Vec3 omega = (g == 0 ? -w : w) * axis;
+    const Vec3& c = g == 0 ? cl0_ : cr0_;
+    for (Index idx : g == 0 ? left_ : right_) {
+      const auto i = static_cast<std::size_t>(idx);
+      el.velocity[i] = omega.cross(el.position[i] - c);
+      el.angular_velocity[i] = omega;
+    }
   }
 }
 
@@ -145,19 +176,24 @@ void MechanicalTestStage::set_strain(Simulation& sim, double lambda, bool affine
   }
   const Vec3 axis = spec_.kind == TestKind::bending ? Vec3::UnitZ() : Vec3::UnitX();
   const double a = grip_angle(lambda);
-  auto place = [&](const std::vector<Index>& grip, const Vec3& c, double angle, int g) {
-    const Quat R(Eigen::AngleAxisd(angle, axis));
-    const Vec3 shift(offset_[g], 0.0, 0.0);
+  // While loading the grips turn at ±grip_angle(rate) (rad/s); relaxation increments are
+  // jumps, with the grips at rest between them. Velocities: the time derivative of the
+  // rigid motion, ω × (x − c) plus the free axial velocity.
+  const double turn = spec_.method == LoadingMethod::loading ? grip_angle(spec_.strain_rate) : 0.0;
+  auto place = [&](const std::vector<Index>& grip, const Vec3& c, double sign, int g) {
+    const Quat R(Eigen::AngleAxisd(sign * a, axis));
+    const Vec3 centre = c + Vec3(offset_[g], 0.0, 0.0);
+    const Vec3 w = sign * turn * axis;
     for (Index idx : grip) {
       const auto i = static_cast<std::size_t>(idx);
-      el.position[i] = c + shift + R * (sim.position0[i] - c);
+      el.position[i] = centre + R * (sim.position0[i] - c);
       el.orientation[i] = (R * q0_[i]).normalized();
-      el.velocity[i] = Vec3(velocity_[g], 0.0, 0.0);
-      el.angular_velocity[i].setZero();
+      el.velocity[i] = Vec3(velocity_[g], 0.0, 0.0) + w.cross(el.position[i] - centre);
+      el.angular_velocity[i] = w;
     }
   };
-  place(left_, cl0_, -a, 0);
-  place(right_, cr0_, a, 1);
+  place(left_, cl0_, -1.0, 0);
+  place(right_, cr0_, 1.0, 1);
   if (affine_guess) {
     // Interior: each cross-section rotated by the interpolated grip angle.
     const double da = grip_angle(dlambda);
@@ -173,6 +209,7 @@ void MechanicalTestStage::set_strain(Simulation& sim, double lambda, bool affine
 }
 
 void MechanicalTestStage::prescribe(Simulation& sim) {
+  hold_grips(sim);
   if (done_) return;
   const bool free_axial = spec_.kind != TestKind::tensile;
   if (free_axial)
@@ -186,13 +223,8 @@ void MechanicalTestStage::prescribe(Simulation& sim) {
     return;
   }
   if (spec_.method == LoadingMethod::loading) {
-    // Grips move with the nominal strain rate; velocities set so the loop stays consistent.
+    // Grips move with the nominal strain rate (their velocities: set_strain, constrain).
     set_strain(sim, spec_.strain_rate * sim.time, false);
-    if (spec_.kind == TestKind::tensile) {
-      const double v = 0.5 * spec_.strain_rate * sep0_;
-      for (Index i : left_) sim.el.velocity[static_cast<std::size_t>(i)].x() = -v;
-      for (Index i : right_) sim.el.velocity[static_cast<std::size_t>(i)].x() = v;
-    }
   } else if (free_axial) {
     set_strain(sim, lambda_, false);  // the grips at their new axial positions
   }

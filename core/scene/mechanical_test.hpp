@@ -53,6 +53,7 @@ class MechanicalTestStage : public Stage {
   std::string name() const override { return "mechanical_test"; }
   void prescribe(Simulation& sim) override;
   void after_forces(Simulation& sim) override;
+  void constrain(Simulation& sim) override;
   bool wants_stop(const Simulation& sim, std::string& reason) override;
   // Share of test.max_strain reached (and of test.increments done, relaxation).
   double progress(const Simulation& sim) const override;
@@ -72,6 +73,8 @@ class MechanicalTestStage : public Stage {
   TestRecord measure(const Simulation& sim) const;
   double grip_angle(double lambda) const;  // rotation of the right grip (left: opposite)
   void start_loading(Simulation& sim);      // initial velocity field of the loading
+  void hold_grips(Simulation& sim) const;   // the grips' fixed-DOF masks
+  void set_tensile_grip_velocity(Simulation& sim) const;
   bool cracked(const Simulation& sim);      // a beam has broken (cached once true)
 
   TestSpec spec_;
