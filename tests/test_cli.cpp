@@ -669,6 +669,27 @@ TEST_CASE("cli: the validation scripts' helix angle and statistics match closed 
   CHECK_THAT(r.output, Catch::Contains("checks passed: 36"));
 }
 
+// The figures the study scripts compute, on inputs whose answers are known by hand: the run
+// cache of granosim_runs (a stand-in granosim), per-size means and sample standard deviations
+// of convergence_elastic, the figure lines of convergence_failure, study_failure_stability,
+// stress_by_depth and sweep_indentation with their runs stood in for, packing_profile on a
+// sphere lattice and a cylinder, the fabric tensor of plot_fabric and plot_indentation's
+// readers and crack-point selection (tests/python/check_script_figures.py).
+TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
+  if (std::system("/usr/bin/python3 -c 'import numpy, yaml, h5py, matplotlib' 2>/dev/null") != 0) {
+    WARN(
+        "numpy, yaml, h5py or matplotlib not available in /usr/bin/python3: script figures "
+        "not checked");
+    return;
+  }
+  const auto r = granosim::test::run_shell("/usr/bin/python3 " + kSource +
+                                           "/tests/python/check_script_figures.py");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.output, !Catch::Contains("FAILED"));
+  CHECK_THAT(r.output, Catch::Contains("checks passed: 120"));
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit

@@ -12,8 +12,6 @@
 Each failed check prints a line; the script exits 1 after any, and prints
 "checks passed: N" when all hold.
 """
-import importlib.machinery
-import importlib.util
 import math
 import os
 import shutil
@@ -22,21 +20,9 @@ import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "scripts", "lib"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from script_checks import check, finish, load  # noqa: E402
 import granosim_runs as gr  # noqa: E402
-
-failures = []
-passed = 0
-
-
-def check(ok, what):
-    global passed
-    if ok:
-        passed += 1
-    else:
-        failures.append(what)
-        print("FAILED: " + what)
 
 
 # The torsion decks' cylinder (scripts/validate_table1: RADIUS, LENGTH, GRIP) and a shell of
@@ -153,11 +139,7 @@ check(abs(a - 1.0) < 1e-12 and abs(b - 0.0) < 1e-12 and abs(r2 - 5.0 / 9.0) < 1e
       f"linear_fit with residuals: {a}, {b}, {r2} (expected 1, 0, 5/9)")
 
 # validate_indentation's figures: SI summary in, Table 5 units out.
-path = os.path.join(ROOT, "scripts", "validate_indentation")
-loader = importlib.machinery.SourceFileLoader("validate_indentation", path)
-spec = importlib.util.spec_from_loader("validate_indentation", loader)
-vi = importlib.util.module_from_spec(spec)
-loader.exec_module(vi)
+vi = load("validate_indentation")
 cone = {"angle_deg": 27.5, "angle_spread_deg": 2.0, "length_m": 8.1e-6,
         "length_spread_m": 0.5e-6, "surface_diameter_m": 13.5e-6,
         "surface_diameter_spread_m": 1.5e-6}
@@ -178,11 +160,7 @@ check(all(math.isnan(f[k]) for k in expected if k != "wall_time"),
 # validate_table1's damage onset on a hand-made run folder: the stress rises 1 MPa per step
 # to its peak at step 80, then drops; the first critical element (step 35) comes at 35 MPa;
 # of the 5 critical elements up to the peak, 2 lie within 1.5 mean radii of the surface.
-path = os.path.join(ROOT, "scripts", "validate_table1")
-loader = importlib.machinery.SourceFileLoader("validate_table1", path)
-spec = importlib.util.spec_from_loader("validate_table1", loader)
-vt = importlib.util.module_from_spec(spec)
-loader.exec_module(vt)
+vt = load("validate_table1")
 run_dir = tempfile.mkdtemp(prefix="granosim_test_onset_")
 try:
     with open(os.path.join(run_dir, "summary.yaml"), "w") as f:
@@ -210,5 +188,4 @@ try:
 finally:
     shutil.rmtree(run_dir)
 
-print(f"checks passed: {passed}")
-sys.exit(1 if failures else 0)
+finish()

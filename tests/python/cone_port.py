@@ -6,19 +6,15 @@ tests/test_indenter.cpp to compare with core/measure/indentation.cpp.
 
 POINTS.csv: x, y, z per line (m, no header). Prints "NAME = VALUE" lines (%.17g).
 """
-import importlib.machinery
-import importlib.util
 import os
 import sys
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-path = os.path.join(ROOT, "scripts", "plot_indentation")
-loader = importlib.machinery.SourceFileLoader("plot_indentation", path)
-spec = importlib.util.spec_from_loader("plot_indentation", loader)
-pi = importlib.util.module_from_spec(spec)
-loader.exec_module(pi)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from script_checks import load  # noqa: E402
+
+pi = load("plot_indentation")
 
 points = np.loadtxt(sys.argv[1], delimiter=",", ndmin=2)
 ax, az, top, cr, er = (float(a) for a in sys.argv[2:7])
