@@ -203,8 +203,8 @@ TEST_CASE("boundary: fix_rotation alone holds the rotation of a group", "[bounda
 }
 
 TEST_CASE("boundary: a held group starts at rest", "[boundary]") {
-  // Guards against: apply_masks leaves the velocity of held components: a kFixAll element is
-  // skipped by the kick, so it keeps a velocity that is reported but never integrated.
+  // Guards against: BoundaryStage::hold leaves the velocity of held components: a kFixAll element
+  // is skipped by the kick, so it keeps a velocity that is reported but never integrated.
   RunConfig c = test::basic_config();
   c.groups = {test::face_group("hold", 0, -1, 1.2e-6, {true, true, true})};
   c.groups[0].fix_rotation = {true, true, true};

@@ -113,6 +113,11 @@ Stage* Simulation::add_stage(std::unique_ptr<Stage> s) {
   return stages.back().get();
 }
 
+void Simulation::rebuild_fixed() {
+  std::fill(fixed.begin(), fixed.end(), 0);
+  for (const auto& s : stages) s->hold(*this);
+}
+
 void Simulation::build_gather_plan() {
   const std::size_t n = el.size();
   const auto team = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));

@@ -40,6 +40,10 @@ class Stage {
   virtual void add_forces(Simulation&) {}
   virtual void after_forces(Simulation&) {}
   virtual void constrain(Simulation&) {}
+  // ORs the degrees of freedom this stage holds into Simulation::fixed. A stage sets its
+  // masks when it is built; Simulation::rebuild_fixed calls this on every attached stage when
+  // one of them frees some (a released boundary group).
+  virtual void hold(Simulation&) const {}
   // Return true to end the run; reason is reported in the summary.
   virtual bool wants_stop(const Simulation&, std::string& /*reason*/) { return false; }
   // How far this stage's own stop condition is (0..1, e.g. indenter travel / max travel),
@@ -109,6 +113,8 @@ class Simulation {
   // ---- stages ----
   std::vector<std::unique_ptr<Stage>> stages;
   Stage* add_stage(std::unique_ptr<Stage> s);
+  // Clears the fixed-DOF masks and has every stage hold its own again.
+  void rebuild_fixed();
   template <class T>
   T* find_stage() const {
     for (auto& s : stages)

@@ -66,7 +66,8 @@ BoundaryStage::BoundaryStage(Simulation& sim, const std::vector<GroupSpec>& spec
   }
   orientation0_ = sim.el.orientation;
   released_.assign(groups_.size(), false);
-  apply_masks(sim);
+  find_supports(sim.el.size());
+  hold(sim);
   // A moving group that shares elements with another group: there the motion is imposed
   // (the later group's, when both move) and the other group's constraints do nothing. Fixed
   // groups may share elements (their constraints add, e.g. at an edge of two faces).
@@ -98,12 +99,11 @@ const Group* BoundaryStage::find(const std::string& name) const {
   return nullptr;
 }
 
-// Rebuild the fixed-DOF masks from the groups still active (in deck order, later groups add
-// their constraints to earlier ones).
-void BoundaryStage::apply_masks(Simulation& sim) {
-  std::fill(sim.fixed.begin(), sim.fixed.end(), 0);
+// The members of the active face groups, with their face's outward normal (the first such
+// group of an element).
+void BoundaryStage::find_supports(std::size_t elements) {
   supported_.clear();
-  std::vector<char> seen(sim.el.size(), 0);
+  std::vector<char> seen(elements, 0);
   for (std::size_t k = 0; k < groups_.size(); ++k) {
     const auto& g = groups_[k];
     if (released_[k] || g.spec.region.kind != RegionKind::face) continue;
@@ -115,6 +115,11 @@ void BoundaryStage::apply_masks(Simulation& sim) {
       s = 1;
     }
   }
+}
+
+// The groups still active, in deck order (later groups add their constraints to earlier
+// ones).
+void BoundaryStage::hold(Simulation& sim) const {
   for (std::size_t k = 0; k < groups_.size(); ++k) {
     if (released_[k]) continue;
     const auto& g = groups_[k];
@@ -146,7 +151,10 @@ void BoundaryStage::prescribe(Simulation& sim) {
       changed = true;
     }
   }
-  if (changed) apply_masks(sim);
+  if (changed) {
+    find_supports(sim.el.size());
+    sim.rebuild_fixed();  // the other stages' masks (a mechanical test's grips) stay
+  }
 
   const double t = sim.time;
   for (std::size_t k = 0; k < groups_.size(); ++k) {

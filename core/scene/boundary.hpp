@@ -42,6 +42,9 @@ class BoundaryStage : public Stage {
   // (n̂ the face's outward normal). Only the face regions have a support plane; the other
   // regions' reactions are not recorded.
   void after_forces(Simulation& sim) override;
+  // The fixed components of the active groups (all of a prescribed group's); their
+  // velocities are zeroed.
+  void hold(Simulation& sim) const override;
 
   const std::vector<Group>& groups() const { return groups_; }
   // Groups in conflict (a moving group sharing elements with another), for the run to warn
@@ -50,7 +53,7 @@ class BoundaryStage : public Stage {
   const Group* find(const std::string& name) const;
 
  private:
-  void apply_masks(Simulation& sim);
+  void find_supports(std::size_t elements);
   std::vector<Group> groups_;
   std::vector<std::string> warnings_;
   // Members of the active face groups with their face's outward normal (the first such group

@@ -68,7 +68,7 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   cr0_ = centroid(sim.el, right_);
   sep0_ = cr0_.x() - cl0_.x();
   q0_ = sim.el.orientation;
-  hold_grips(sim);
+  hold(sim);
   for (Index i : left_) grip_mass_[0] += sim.el.mass[static_cast<std::size_t>(i)];
   for (Index i : right_) grip_mass_[1] += sim.el.mass[static_cast<std::size_t>(i)];
   if (spec.method == LoadingMethod::relaxation) {
@@ -80,9 +80,7 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
 }
 
 // Grip degrees of freedom: tensile prescribes x only; bending and torsion clamp the grips.
-// Applied at setup and again before every step: a boundary group released during the test
-// rebuilds the masks from the boundary groups alone (BoundaryStage::apply_masks).
-void MechanicalTestStage::hold_grips(Simulation& sim) const {
+void MechanicalTestStage::hold(Simulation& sim) const {
   const std::uint8_t mask = spec_.kind == TestKind::tensile ? 0x01 : Simulation::kFixAll;
   for (Index i : left_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
   for (Index i : right_) sim.fixed[static_cast<std::size_t>(i)] |= mask;
@@ -209,7 +207,6 @@ void MechanicalTestStage::set_strain(Simulation& sim, double lambda, bool affine
 }
 
 void MechanicalTestStage::prescribe(Simulation& sim) {
-  hold_grips(sim);
   if (done_) return;
   const bool free_axial = spec_.kind != TestKind::tensile;
   if (free_axial)

@@ -54,6 +54,7 @@ class MechanicalTestStage : public Stage {
   void prescribe(Simulation& sim) override;
   void after_forces(Simulation& sim) override;
   void constrain(Simulation& sim) override;
+  void hold(Simulation& sim) const override;  // the grips' fixed-DOF masks
   bool wants_stop(const Simulation& sim, std::string& reason) override;
   // Share of test.max_strain reached (and of test.increments done, relaxation).
   double progress(const Simulation& sim) const override;
@@ -72,8 +73,7 @@ class MechanicalTestStage : public Stage {
   void set_strain(Simulation& sim, double lambda, bool affine_guess);
   TestRecord measure(const Simulation& sim) const;
   double grip_angle(double lambda) const;  // rotation of the right grip (left: opposite)
-  void start_loading(Simulation& sim);      // initial velocity field of the loading
-  void hold_grips(Simulation& sim) const;   // the grips' fixed-DOF masks
+  void start_loading(Simulation& sim);     // initial velocity field of the loading
   void set_tensile_grip_velocity(Simulation& sim) const;
   bool cracked(const Simulation& sim);      // a beam has broken (cached once true)
 
