@@ -1171,3 +1171,43 @@ TEST_CASE("random cylinder packings end inside their end faces exactly", "[sampl
   }
   CHECK(outside == 0);
 }
+
+// The packing's Verlet list (skin 0.3 r̄) must be rebuilt before a pair it lacks can touch:
+// two spheres approaching each other close their gap by twice the largest displacement, and
+// growing radii close it by twice the growth of the largest radius; the two add up. Two unit
+// spheres 0.31 apart (just outside the list) in a box far from its faces.
+TEST_CASE("random packing rebuilds its Verlet list before a missed pair can touch", "[sample]") {
+  ShapeSpec box;
+  box.kind = ShapeKind::box;
+  box.size = Vec3(20.0, 20.0, 20.0);
+  const std::vector<double> r0{1.0, 1.0};
+  const std::vector<Vec3> x0{{8.845, 10.0, 10.0}, {11.155, 10.0, 10.0}};
+  const auto approached = [&](double each) {
+    return std::vector<Vec3>{x0[0] + Vec3(each, 0.0, 0.0), x0[1] - Vec3(each, 0.0, 0.0)};
+  };
+  SECTION("approach by 0.16 each: the gap closes by 0.32 and the pair touches") {
+    const detail::VerletProbe p = detail::probe_verlet_list(box, x0, r0, approached(0.16), 1.0);
+    CHECK(p.contacts == 2.0);  // both ends
+    CHECK(p.builds == 2);
+  }
+  SECTION("approach by 0.1 each: the list is kept and no pair touches") {
+    const detail::VerletProbe p = detail::probe_verlet_list(box, x0, r0, approached(0.1), 1.0);
+    CHECK(p.contacts == 0.0);
+    CHECK(p.builds == 1);
+  }
+  SECTION("radii grown by 16 %: the gap closes by 0.32 and the pair touches") {
+    const detail::VerletProbe p = detail::probe_verlet_list(box, x0, r0, x0, 1.16);
+    CHECK(p.contacts == 2.0);
+    CHECK(p.builds == 2);
+  }
+  SECTION("radii grown by 10 %: the list is kept and no pair touches") {
+    const detail::VerletProbe p = detail::probe_verlet_list(box, x0, r0, x0, 1.1);
+    CHECK(p.contacts == 0.0);
+    CHECK(p.builds == 1);
+  }
+  SECTION("approach by 0.08 each and 8 % growth: neither alone, together 0.32") {
+    const detail::VerletProbe p = detail::probe_verlet_list(box, x0, r0, approached(0.08), 1.08);
+    CHECK(p.contacts == 2.0);
+    CHECK(p.builds == 2);
+  }
+}

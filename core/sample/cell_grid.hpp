@@ -160,6 +160,19 @@ struct RandomPlan {
 };
 RandomPlan plan_random(const SampleSpec& spec);
 
+// Test hook of the packing's Verlet list (rcp_packing.cpp): a packer of spheres at x0 with
+// radii r0 (units of r̄, scale 1) evaluates its forces (building the list), its spheres move to
+// x1 and its radii scale to scale1, and it evaluates them again. Returned: the overlapping pair
+// ends the second evaluation saw (each pair twice) and the list builds so far. A list kept
+// while a pair it lacks came into contact misses that contact.
+struct VerletProbe {
+  double contacts = 0.0;
+  int builds = 0;
+};
+VerletProbe probe_verlet_list(const ShapeSpec& shape, const std::vector<Vec3>& x0,
+                              const std::vector<double>& r0, const std::vector<Vec3>& x1,
+                              double scale1);
+
 // Largest element of a non-empty vector.
 inline double max_of(const std::vector<double>& v) {
   return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());

@@ -177,6 +177,17 @@ class Packer {
   }
 
   double scale() const { return scale_; }
+  // For detail::probe_verlet_list: the force evaluation, and a displacement of every sphere
+  // as a step makes it (the largest displacement since the list's build is tracked).
+  Sums evaluate() { return forces(); }
+  void move_to(const std::vector<Vec3>& x) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < xr_.size(); ++i) {
+      xr_[i].head<3>() = x[i];
+      worst = std::max(worst, norm2(xr_[i] - x_build_[i]));
+    }
+    max_disp_ = std::sqrt(worst);
+  }
   // Every sphere exactly inside the shape.
   void confine_all() {
     Vec4 v = Vec4::Zero();
@@ -450,6 +461,19 @@ Vec3 random_point(const ShapeSpec& shape, double r, std::mt19937_64& g) {
 }  // namespace
 
 namespace detail {
+
+VerletProbe probe_verlet_list(const ShapeSpec& shape, const std::vector<Vec3>& x0,
+                              const std::vector<double>& r0, const std::vector<Vec3>& x1,
+                              double scale1) {
+  GRANOSIM_CHECK(x0.size() == r0.size() && x1.size() == r0.size(),
+                 "probe_verlet_list: x0, r0 and x1 of one size");
+  Packer p(shape, x0, r0);
+  p.evaluate();
+  p.move_to(x1);
+  p.set_scale(scale1);
+  const Sums s = p.evaluate();
+  return {s.contacts, p.builds()};
+}
 
 RandomPlan plan_random(const SampleSpec& spec) {
   validate_shape(spec.shape);
