@@ -548,6 +548,60 @@ TEST_CASE("indentation figures: a 30 deg cone of critical lattice elements is me
   CHECK(fig("cone_at_end.surface_diameter_m") == Approx(8.0 * a).margin(a));
 }
 
+// The cone is fitted with the mean radius of all the sample's elements (its surface layer is
+// one mean diameter deep and the crack ends at a gap of four): here the lower half's elements
+// are larger (1.1375a against a/2), so the mean radius, 0.8a, is neither the cone's elements'
+// radius nor the first element's, and only a fit with the mean gives the figures.
+TEST_CASE("indentation figures: the cone is fitted with the mean element radius", "[indenter]") {
+  const double a = 1e-6;
+  const int n = 17;
+  Sample sample = test::cubic_sample(n, a);
+  for (std::size_t i = 0; i < sample.position.size(); ++i)
+    if (sample.position[i].y() < 7.5 * a) sample.radius[i] = 1.1375 * a;  // 8 of 17 layers
+  double mean_radius = 0.0;
+  for (double r : sample.radius) mean_radius += r;
+  mean_radius /= static_cast<double>(sample.radius.size());
+  REQUIRE(mean_radius == Approx(0.8 * a).epsilon(1e-12));
+  RunConfig c = indenter_config(a);
+  Simulation sim = test::make_sim(sample, c);
+  IndenterStage& ind = add_indenter(sim);
+  const double slope = std::tan(30.0 * kPi / 180.0);
+  sim.step = 1;
+  indent_to(sim, 0.1 * a);
+  std::vector<Vec3> pts;
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const Vec3& p = sim.position0[i];
+    const double rho = std::hypot(p.x() - 8.0 * a, p.z() - 8.0 * a);
+    const double depth = 16.5 * a - p.y();
+    if (p.y() >= 8.0 * a && rho >= 4.0 * a && std::abs(depth - (rho - 4.0 * a) * slope) < 0.5 * a) {
+      sim.critical_step[i] = 1;
+      pts.push_back(p);
+    }
+  }
+  const auto figs = indentation_figures(sim, IndentationLog{});
+  const auto fig = [&](const std::string& k) { return figure(figs, k); };
+  REQUIRE(ind.peak_after_crack().reached);
+  REQUIRE(ind.top_y() == Approx(16.5 * a).epsilon(1e-12));
+  const auto cone_with = [&](double radius) {
+    return measure_cone(pts, ind.start(), ind.top_y(), ind.peak_after_crack().contact_radius_over,
+                        radius, 8);
+  };
+  const ConeGeometry with_mean = cone_with(mean_radius);
+  const ConeGeometry with_cone_radius = cone_with(0.5 * a);
+  INFO("mean radius: angle " << with_mean.angle_deg << " deg, diameter "
+                             << with_mean.surface_diameter << " m; radius a/2: angle "
+                             << with_cone_radius.angle_deg << " deg, diameter "
+                             << with_cone_radius.surface_diameter << " m");
+  // The case can tell the radii apart: the 1.5a-deep layer is flank for a/2, surface for 0.8a.
+  REQUIRE(with_mean.surface_diameter != with_cone_radius.surface_diameter);
+  CHECK(fig("cone_at_end.points_used") == static_cast<double>(with_mean.points_used));
+  CHECK(fig("cone_at_end.sectors_used") == static_cast<double>(with_mean.sectors_used));
+  CHECK(fig("cone_at_end.angle_deg") == with_mean.angle_deg);
+  CHECK(fig("cone_at_end.length_m") == with_mean.length);
+  CHECK(fig("cone_at_end.surface_diameter_m") == with_mean.surface_diameter);
+  CHECK(fig("cone_at_end.surface_diameter_spread_m") == with_mean.surface_diameter_spread);
+}
+
 TEST_CASE("indenter: observer columns and their errors", "[indenter]") {
   RunConfig c = test::basic_config();
   Simulation sim = test::make_sim(test::cubic_sample(3, 1e-6), c);

@@ -760,6 +760,25 @@ elif a[0] == "run":
     check(re.search(r"^\s*3\s+2\s+12\s+105\.0\s+344\.7\s+31\.0\s+5\.00\s+\+0\.0 \+- 0\.0\s+"
                     r"\+9\.5 \+- 1\.5\s+\+0\.0 \+- 0\.0 no$", text, re.M) is not None,
           "sweep_indentation per-velocity row of 3 m/s: means over 2 samples, bias 9.5 +- 1.5 %, not kept")
+
+    # No run cracked (short runs: no critical load, no cone): every mean over the samples has a
+    # nan standard error, and the chart still draws (matplotlib's errorbar raised StopIteration
+    # on an all-nan yerr) and the figure lines say nan.
+    def uncracked_run(bin_path, deck, out_dir, overrides=(), threads=2, force=False, log=print,
+                      allow_instability=False):
+        s, wall, reused = sweep_run(bin_path, deck, out_dir, overrides, threads, force, log,
+                                    allow_instability)
+        if "indentation" in s:
+            s["indentation"] = {"hertz_band_share": 1.0}
+        return s, wall, reused
+    sw.V.run_deck = uncracked_run
+    sweep_dir = os.path.join(work, "sweep_uncracked")
+    code, text, figs = run_main(sw, ["--velocities", "0.3,1,3", "--seeds", "2", "--elements", "10000",
+                                     "--time-steps", "2,3", "--out", sweep_dir])
+    check(code in (0, None) and os.path.isfile(os.path.join(sweep_dir, "sweep.png")),
+          f"sweep_indentation with no cracked run: exit {code}, sweep.png drawn")
+    check(figs.get("sweep_fastest_velocity_kept") == ("nan", "m/s"),
+          f"sweep_indentation with no cracked run: no velocity kept ({figs.get('sweep_fastest_velocity_kept')})")
 finally:
     gr.Runner = real_runner
     shutil.rmtree(work, ignore_errors=True)
