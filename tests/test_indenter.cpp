@@ -66,6 +66,24 @@ std::size_t beam_between(const Simulation& sim, std::size_t p, std::size_t q) {
   return 0;
 }
 
+// In a 17^3 sc block of spacing a (top face 16.5a, axis x = z = 8a, cone region y >= 8a): the
+// elements of the cone region within a/2 (vertically) of a 30 deg flank from a surface ring of
+// radius 4a are made critical on step 1; their initial positions are returned.
+std::vector<Vec3> mark_lattice_cone(Simulation& sim, double a) {
+  const double slope = std::tan(30.0 * kPi / 180.0);
+  std::vector<Vec3> pts;
+  for (std::size_t i = 0; i < sim.el.size(); ++i) {
+    const Vec3& p = sim.position0[i];
+    const double rho = std::hypot(p.x() - 8.0 * a, p.z() - 8.0 * a);
+    const double depth = 16.5 * a - p.y();
+    if (p.y() >= 8.0 * a && rho >= 4.0 * a && std::abs(depth - (rho - 4.0 * a) * slope) < 0.5 * a) {
+      sim.critical_step[i] = 1;
+      pts.push_back(p);
+    }
+  }
+  return pts;
+}
+
 // The value of summary figure `key`.
 double figure(const std::vector<IndentationFigure>& figs, const std::string& key) {
   for (const auto& f : figs)
@@ -523,19 +541,9 @@ TEST_CASE("indentation figures: a 30 deg cone of critical lattice elements is me
   Simulation sim = test::make_sim(test::cubic_sample(n, a), c);
   IndenterStage& ind = add_indenter(sim);
   REQUIRE(ind.cone_floor_y() == Approx(8.0 * a));
-  const double slope = std::tan(30.0 * kPi / 180.0);
   sim.step = 1;
   indent_to(sim, 0.1 * a);  // contact zone 1.5a
-  std::int64_t marked = 0;
-  for (std::size_t i = 0; i < sim.el.size(); ++i) {
-    const Vec3& p = sim.position0[i];
-    const double rho = std::hypot(p.x() - 8.0 * a, p.z() - 8.0 * a);
-    const double depth = 16.5 * a - p.y();
-    if (p.y() >= 8.0 * a && rho >= 4.0 * a && std::abs(depth - (rho - 4.0 * a) * slope) < 0.5 * a) {
-      sim.critical_step[i] = 1;
-      ++marked;
-    }
-  }
+  const auto marked = static_cast<std::int64_t>(mark_lattice_cone(sim, a).size());
   const auto figs = indentation_figures(sim, IndentationLog{});
   const auto fig = [&](const std::string& k) { return figure(figs, k); };
   INFO(marked << " critical: angle " << fig("cone_at_end.angle_deg") << " deg, diameter "
@@ -565,19 +573,9 @@ TEST_CASE("indentation figures: the cone is fitted with the mean element radius"
   RunConfig c = indenter_config(a);
   Simulation sim = test::make_sim(sample, c);
   IndenterStage& ind = add_indenter(sim);
-  const double slope = std::tan(30.0 * kPi / 180.0);
   sim.step = 1;
   indent_to(sim, 0.1 * a);
-  std::vector<Vec3> pts;
-  for (std::size_t i = 0; i < sim.el.size(); ++i) {
-    const Vec3& p = sim.position0[i];
-    const double rho = std::hypot(p.x() - 8.0 * a, p.z() - 8.0 * a);
-    const double depth = 16.5 * a - p.y();
-    if (p.y() >= 8.0 * a && rho >= 4.0 * a && std::abs(depth - (rho - 4.0 * a) * slope) < 0.5 * a) {
-      sim.critical_step[i] = 1;
-      pts.push_back(p);
-    }
-  }
+  const std::vector<Vec3> pts = mark_lattice_cone(sim, a);
   const auto figs = indentation_figures(sim, IndentationLog{});
   const auto fig = [&](const std::string& k) { return figure(figs, k); };
   REQUIRE(ind.peak_after_crack().reached);
