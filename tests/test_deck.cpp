@@ -1145,3 +1145,22 @@ TEST_CASE("two includes may share a fragment, empty sections and lists are left 
   CHECK_FALSE(r.config.indenter.enabled);
   fs::remove_all(dir);
 }
+
+TEST_CASE("a sample whose volume leaves double precision is refused at its size key", "[deck]") {
+  const fs::path dir = scratch_dir();
+  const fs::path p = write_file(dir, "tiny.yaml",
+                                "sample:\n"
+                                "  source: random\n"
+                                "  shape: cylinder\n"
+                                "  radius: 1e-300 m\n"
+                                "  length: 40 um\n"
+                                "  elements: 2000\n"
+                                "beam:\n"
+                                "  young_modulus: 100 GPa\n"
+                                "  radius_ratio: 0.5\n");
+  const auto msgs = deck_errors(p.string());
+  INFO(all_lines(msgs));
+  CHECK(any_contains(msgs, p.string() + ":4:11: sample.radius: the cylinder's volume, 0 m^3, is "
+                                        "out of the range of double precision numbers"));
+  fs::remove_all(dir);
+}

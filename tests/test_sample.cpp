@@ -25,6 +25,7 @@
 
 using namespace granosim;
 using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
 
 namespace {
 
@@ -678,6 +679,20 @@ TEST_CASE("impossible random packings are user errors naming the key", "[sample]
                     Contains("sample.size: box edge lengths must be positive, found [-1e-05"));
   spec = random_spec(cylinder_spec(-1e-6, 2e-5), 3000, BondingKind::contacts);
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.radius"));
+  // Positive sizes whose volume leaves double precision (it underflowed to 0, the mean radius
+  // was 0 and the packing never ended; or it overflows): refused with the key of the size.
+  spec = random_spec(cylinder_spec(1e-300, 2e-5), 3000, BondingKind::contacts);
+  CHECK_THROWS_WITH(build_sample(spec),
+                    StartsWith("sample.radius: the cylinder's volume, 0 m^3, is out of the range"));
+  spec = random_spec(cylinder_spec(1e-5, 1e-300), 3000, BondingKind::contacts);
+  CHECK_THROWS_WITH(build_sample(spec), StartsWith("sample.length: the cylinder's volume"));
+  spec = random_spec(box_spec(1e-120, 1e-120, 1e-120), 3000, BondingKind::contacts);
+  CHECK_THROWS_WITH(build_sample(spec), StartsWith("sample.size: the box's volume, 0 m^3"));
+  spec = random_spec(box_spec(1e110, 1e110, 1e110), 3000, BondingKind::contacts);
+  CHECK_THROWS_WITH(build_sample(spec), StartsWith("sample.size: the box's volume, inf m^3"));
+  // The smallest normal volume is accepted (the check is on the volume, not on a length).
+  CHECK_NOTHROW(validate_shape(box_spec(1e-100, 1e-100, 1e-100).shape));
+  CHECK_THROWS(validate_shape(box_spec(1e-103, 1e-103, 1e-103).shape));
   spec = random_spec(box_spec(20e-6, 20e-6, 20e-6), 0, BondingKind::contacts);
   CHECK_THROWS_WITH(build_sample(spec), Contains("sample.elements"));
   spec.mean_radius = 30e-6;  // larger than the box

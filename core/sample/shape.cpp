@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -76,14 +77,27 @@ void validate_shape(const ShapeSpec& shape) {
     if (!(shape.size.minCoeff() > 0.0) || !shape.size.allFinite())
       throw UserError("sample.size: box edge lengths must be positive, found " +
                       detail::format_vec(shape.size));
-    return;
+  } else {
+    if (!(shape.radius > 0.0) || !std::isfinite(shape.radius)) {
+      os << "sample.radius: cylinder radius must be positive, found " << shape.radius;
+      throw UserError(os.str());
+    }
+    if (!(shape.length > 0.0) || !std::isfinite(shape.length)) {
+      os << "sample.length: cylinder length must be positive, found " << shape.length;
+      throw UserError(os.str());
+    }
   }
-  if (!(shape.radius > 0.0) || !std::isfinite(shape.radius)) {
-    os << "sample.radius: cylinder radius must be positive, found " << shape.radius;
-    throw UserError(os.str());
-  }
-  if (!(shape.length > 0.0) || !std::isfinite(shape.length)) {
-    os << "sample.length: cylinder length must be positive, found " << shape.length;
+  // Positive sizes whose volume underflows to 0 (or overflows) in double precision: a random
+  // packing's mean radius would be 0 (or infinite), and its relaxation never ends.
+  const double v = shape.volume();
+  if (!(v >= std::numeric_limits<double>::min()) || !std::isfinite(v)) {
+    const bool radius_key = shape.kind == ShapeKind::cylinder &&
+                            std::abs(std::log(shape.radius)) >= std::abs(std::log(shape.length));
+    os << (shape.kind == ShapeKind::box ? "sample.size"
+           : radius_key                 ? "sample.radius"
+                                        : "sample.length")
+       << ": the " << (shape.kind == ShapeKind::box ? "box" : "cylinder") << "'s volume, " << v
+       << " m^3, is out of the range of double precision numbers (about 1e-308 to 1e308 m^3)";
     throw UserError(os.str());
   }
 }
