@@ -1,11 +1,13 @@
 // Deck loading: units, defaults, includes, overrides, resolved text, schema, bad decks.
-#include <catch2/catch.hpp>
-
 #include <atomic>
+#include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <typeinfo>
 
+#include "core/sample/cell_grid.hpp"
 #include "io/deck.hpp"
 #include "io/schema.hpp"
 #include "io/units.hpp"
@@ -1163,4 +1165,78 @@ TEST_CASE("a sample whose volume leaves double precision is refused at its size 
   CHECK(any_contains(msgs, p.string() + ":4:11: sample.radius: the cylinder's volume, 0 m^3, is "
                                         "out of the range of double precision numbers"));
   fs::remove_all(dir);
+}
+
+// Every declared key of the shipped decks, set to hostile values (wrong types, YAML syntax,
+// non-finite and out-of-range numbers, bad units, huge integers, other keys' words): the
+// deck loads, or it is refused with deck errors that each name their place and key. Nothing
+// else may escape (another exception type would exit 1, a crash worse). For an accepted
+// random sample the plan the builder starts from is also sound: a positive finite mean radius
+// (a cylinder of radius 1e-300 m was accepted with volume 0 and its packing never ended).
+TEST_CASE("every deck key with hostile values loads or gives located deck errors", "[deck]") {
+  const std::string source = GRANOSIM_SOURCE_DIR;
+  const std::vector<std::string> values = {"-1",         "0",
+                                           "-0",         "0.5",
+                                           "3",          "1e400",
+                                           "-1e400",     "nan",
+                                           ".nan",       ".inf",
+                                           "-.inf",      "inf",
+                                           "1e-300",     "1e300",
+                                           "1e-100",     "1e100",
+                                           "2147483648", "99999999999999999999",
+                                           "abc",        "",
+                                           "~",          "null",
+                                           "true",       "[]",
+                                           "[1,2]",      "[1,2,3]",
+                                           "[-1,-1,-1]", "[0,0,0]",
+                                           "[[1]]",      "{a: 1}",
+                                           "[",          "]",
+                                           "{",          "'",
+                                           "\"",         "&a 1",
+                                           "*a",         "!!binary x",
+                                           "- 1",        "1 furlong",
+                                           "'-5 GPa'",   "'1e-30 s'",
+                                           "'1 m'",      "0x10",
+                                           "cylinder",   "random",
+                                           "file",       "list",
+                                           "delaunay",   "hydrostatic",
+                                           "rankine",    "local",
+                                           "auto",       "tensile",
+                                           "torsion",    "[x, y, z]"};
+  std::size_t loaded = 0, refused = 0;
+  for (const char* deck : {"/decks/indentation_quick.yaml", "/decks/tensile.yaml"}) {
+    const std::string path = source + deck;
+    for (const KeyInfo& key : deck_keys()) {
+      if (key.path.find("[]") != std::string::npos) continue;  // list items: boundary[0].KEY
+      for (const std::string& v : values) {
+        const std::string set = key.path + "=" + v;
+        try {
+          const DeckResult r = load_deck(path, {set});
+          ++loaded;
+          const SampleSpec& s = r.config.sample;
+          if (s.source == SampleSource::random) {
+            INFO(deck << " --set " << set);
+            const detail::RandomPlan plan = detail::plan_random(s);
+            CHECK(plan.count >= 8);
+            CHECK(plan.mean_radius > 0.0);
+            CHECK(std::isfinite(plan.mean_radius));
+          }
+        } catch (const DeckError& e) {
+          ++refused;
+          INFO(deck << " --set " << set);
+          REQUIRE_FALSE(e.messages.empty());
+          for (const std::string& m : e.messages) {
+            INFO(m);
+            // At the --set (or at the deck's line for a cross-key check) and with a key path.
+            CHECK((m.rfind("--set ", 0) == 0 || m.rfind(path + ":", 0) == 0));
+          }
+        } catch (const std::exception& e) {
+          FAIL(deck << " --set " << set << ": " << typeid(e).name() << ": " << e.what());
+        }
+      }
+    }
+  }
+  INFO(loaded << " loaded, " << refused << " refused");
+  CHECK(loaded > 500);
+  CHECK(refused > 5000);
 }
