@@ -687,7 +687,7 @@ TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
   INFO(r.output);
   CHECK(r.code == 0);
   CHECK_THAT(r.output, !Catch::Contains("FAILED"));
-  CHECK_THAT(r.output, Catch::Contains("checks passed: 120"));
+  CHECK_THAT(r.output, Catch::Contains("checks passed: 122"));
 }
 
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
