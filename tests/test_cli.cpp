@@ -651,22 +651,32 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
   CHECK(!fs::exists(dir + "/contact_radius.png"));  // nothing drawn from a bad run
 }
 
+namespace {
+
+// Runs tests/python/SCRIPT with /usr/bin/python3 when it has `modules` (a warning instead when
+// it has not): the script exits 0, names no failed check and passed exactly `count` checks.
+void run_python_checks(const std::string& modules, const std::string& script, int count) {
+  if (std::system(("/usr/bin/python3 -c 'import " + modules + "' 2>/dev/null").c_str()) != 0) {
+    WARN(modules << " not all available in /usr/bin/python3: " << script << " not run");
+    return;
+  }
+  const auto r =
+      granosim::test::run_shell("/usr/bin/python3 " + kSource + "/tests/python/" + script);
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.output, !Catch::Contains("FAILED"));
+  CHECK_THAT(r.output, Catch::Contains("checks passed: " + std::to_string(count)));
+}
+
+}  // namespace
+
 // The measures the validation scripts report: the torsion crack's helix angle on points laid
 // on known helices (with scattered, near-miss and grip-ring points beside them), the
 // population standard deviation of Table 1, the least-squares fit, validate_indentation's
 // units and validate_table1's damage onset on a hand-made run folder
 // (tests/python/check_script_measures.py: one line per failed check).
 TEST_CASE("cli: the validation scripts' helix angle and statistics match closed forms", "[cli]") {
-  if (std::system("/usr/bin/python3 -c 'import numpy, yaml' 2>/dev/null") != 0) {
-    WARN("numpy or yaml not available in /usr/bin/python3: script measures not checked");
-    return;
-  }
-  const auto r = granosim::test::run_shell("/usr/bin/python3 " + kSource +
-                                           "/tests/python/check_script_measures.py");
-  INFO(r.output);
-  CHECK(r.code == 0);
-  CHECK_THAT(r.output, !Catch::Contains("FAILED"));
-  CHECK_THAT(r.output, Catch::Contains("checks passed: 36"));
+  run_python_checks("numpy, yaml", "check_script_measures.py", 36);
 }
 
 // The figures the study scripts compute, on inputs whose answers are known by hand: the run
@@ -676,18 +686,7 @@ TEST_CASE("cli: the validation scripts' helix angle and statistics match closed 
 // sphere lattice and a cylinder, the fabric tensor of plot_fabric and plot_indentation's
 // readers and crack-point selection (tests/python/check_script_figures.py).
 TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
-  if (std::system("/usr/bin/python3 -c 'import numpy, yaml, h5py, matplotlib' 2>/dev/null") != 0) {
-    WARN(
-        "numpy, yaml, h5py or matplotlib not available in /usr/bin/python3: script figures "
-        "not checked");
-    return;
-  }
-  const auto r = granosim::test::run_shell("/usr/bin/python3 " + kSource +
-                                           "/tests/python/check_script_figures.py");
-  INFO(r.output);
-  CHECK(r.code == 0);
-  CHECK_THAT(r.output, !Catch::Contains("FAILED"));
-  CHECK_THAT(r.output, Catch::Contains("checks passed: 122"));
+  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 122);
 }
 
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
