@@ -1226,3 +1226,31 @@ TEST_CASE("random packing rebuilds its Verlet list before a missed pair can touc
     CHECK(p.builds == 2);
   }
 }
+
+// The same rebuild rule through the packer's own FIRE steps, which track the displacement
+// since the list's build themselves: a unit sphere pressed 0.5 into the x = 0 face is pushed
+// towards a second one 0.31 away (just outside the list), so it touches it before it leaves
+// the face. After every iteration count the list must see exactly the touching pairs that a
+// brute-force count of the returned positions finds.
+TEST_CASE("random packing's FIRE steps rebuild the Verlet list before a missed pair can touch",
+          "[sample]") {
+  ShapeSpec box;
+  box.kind = ShapeKind::box;
+  box.size = Vec3(20.0, 20.0, 20.0);
+  const std::vector<double> r0{1.0, 1.0};
+  const std::vector<Vec3> x0{{0.5, 10.0, 10.0}, {2.81, 10.0, 10.0}};
+  int touching_runs = 0;
+  for (int iterations = 1; iterations <= 80; ++iterations) {
+    const detail::VerletRelaxProbe p = detail::probe_verlet_relax(box, x0, r0, iterations);
+    REQUIRE(p.position.size() == 2);
+    const double d = (p.position[1] - p.position[0]).norm();
+    const double brute = d < 2.0 ? 2.0 : 0.0;  // both ends
+    INFO("iterations " << iterations << ", distance " << d << ", builds " << p.builds);
+    CHECK(p.contacts == brute);
+    if (brute > 0.0) {
+      ++touching_runs;
+      CHECK(p.builds >= 2);
+    }
+  }
+  CHECK(touching_runs > 0);  // the collision happens inside the sweep
+}

@@ -172,6 +172,17 @@ struct VerletProbe {
 VerletProbe probe_verlet_list(const ShapeSpec& shape, const std::vector<Vec3>& x0,
                               const std::vector<double>& r0, const std::vector<Vec3>& x1,
                               double scale1);
+// The same packer run through `iterations` of its own FIRE relaxation (soft faces, no
+// convergence stop) from x0, then evaluated once more; the sphere positions are returned too,
+// so that a test can count the touching pairs itself. The FIRE step tracks the displacements
+// that decide a rebuild.
+struct VerletRelaxProbe {
+  double contacts = 0.0;
+  int builds = 0;
+  std::vector<Vec3> position;
+};
+VerletRelaxProbe probe_verlet_relax(const ShapeSpec& shape, const std::vector<Vec3>& x0,
+                                    const std::vector<double>& r0, int iterations);
 
 // Largest element of a non-empty vector.
 inline double max_of(const std::vector<double>& v) {

@@ -475,6 +475,17 @@ VerletProbe probe_verlet_list(const ShapeSpec& shape, const std::vector<Vec3>& x
   return {s.contacts, p.builds()};
 }
 
+VerletRelaxProbe probe_verlet_relax(const ShapeSpec& shape, const std::vector<Vec3>& x0,
+                                    const std::vector<double>& r0, int iterations) {
+  GRANOSIM_CHECK(x0.size() == r0.size(), "probe_verlet_relax: x0 and r0 of one size");
+  Packer p(shape, x0, r0);
+  p.relax(0.0, 0.0, iterations);
+  const Sums s = p.evaluate();
+  VerletRelaxProbe out{s.contacts, p.builds(), {}};
+  for (std::size_t i = 0; i < p.size(); ++i) out.position.push_back(p.position(i));
+  return out;
+}
+
 RandomPlan plan_random(const SampleSpec& spec) {
   validate_shape(spec.shape);
   const ShapeSpec& shape = spec.shape;
