@@ -28,7 +28,9 @@
 # 789 s.
 # So this scene's P_f^max lies below the experiment's 200-500 mN on both samples. What ends
 # the run: a median crack through the axis, rising from the support, splits the block in
-# the last few per cent of the load (crack_pattern.png).
+# the last few per cent of the load (crack_pattern.png). The same scene 30 um thick
+# (decks/indentation_thick.yaml, 120 000 elements) splits later: P_f^max 352 mN, cone
+# 28.2 deg, surface diameter 14.8 um, but a 17.5 um long cone (seed 1).
 # Element stress: failure.contact_loads true (the default) adds the support's reactions
 # and the indenter's contact forces to the stress of the elements they act on. With false
 # (the beams only, eq. 2 literally) the same seeds gave P_f^max 180 and 164 mN.
