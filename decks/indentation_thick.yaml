@@ -3,6 +3,7 @@
 # 40 x 30 x 40 um, 120 000 elements. A probe of what limits P_f^max in the paper scene.
 #   granosim run decks/indentation_thick.yaml --threads 2 --out out/indentation_thick
 #   scripts/plot_indentation out/indentation_thick
+#   scripts/validate_indentation --deck decks/indentation_thick.yaml   (beside Table 5)
 # In the 20 um block the run ends with a median crack through the axis that rises from the
 # frictionless support and splits the block (crack_pattern.png of the paper deck), at
 # P_f^max = 175 mN on seed 1, while the cone is still growing. A 50 MPa glass slab on a

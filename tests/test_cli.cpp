@@ -633,6 +633,8 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
         py + "packing_profile " + dir + "/not_a_sample.h5",
         py + "packing_profile " + dir + "/not_a_sample.h5 --voxel 0.001",
         py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir,
+        py + "validate_indentation --deck " + dir + "/no_such_deck.yaml",
+        py + "validate_indentation --quick --deck " + kSource + "/decks/indentation_thick.yaml",
         py + "plot_indentation " + dir + "/no_such_run",
         py + "sweep_indentation --bin " + dir + "/no_such_binary",
         py + "study_failure_stability --rankine-thresholds 100", py + "stress_by_depth --strain -1",
@@ -676,7 +678,7 @@ void run_python_checks(const std::string& modules, const std::string& script, in
 // units and validate_table1's damage onset on a hand-made run folder
 // (tests/python/check_script_measures.py: one line per failed check).
 TEST_CASE("cli: the validation scripts' helix angle and statistics match closed forms", "[cli]") {
-  run_python_checks("numpy, yaml", "check_script_measures.py", 36);
+  run_python_checks("numpy, yaml", "check_script_measures.py", 42);
 }
 
 // The figures the study scripts compute, on inputs whose answers are known by hand: the run

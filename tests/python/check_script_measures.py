@@ -1,12 +1,12 @@
 #!/usr/bin/python3
-"""Closed-form checks of the measures the validation scripts report (run by tests/test_scripts.cpp):
+"""Closed-form checks of the measures the validation scripts report (run by tests/test_cli.cpp):
 
 - granosim_runs.helix_angle, the torsion crack's angle to the cylinder axis that
   scripts/validate_table1 reports against the paper's 45 deg (issue "Brittle fracture"), on
   points laid on known helices of the decks' cylinder, with scattered critical elements and a
   circumferential ring beside them;
 - granosim_runs.mean_std (population form, the paper's Table 1) and linear_fit;
-- validate_indentation's figures(): the units of the Table 5 row values;
+- validate_indentation's figures(): the units of the Table 5 row values; its deck choice;
 - validate_table1's damage_onset on a hand-made run folder.
 
 Each failed check prints a line; the script exits 1 after any, and prints
@@ -156,6 +156,25 @@ for k, v in expected.items():
 f = vi.figures({"indentation": {"cone_at_critical_load_end": {"angle_deg": ".nan"}}}, 1.0)
 check(all(math.isnan(f[k]) for k in expected if k != "wall_time"),
       "figures() of a run with no cone and no speed: every figure but the wall time is nan")
+
+# validate_indentation's deck choice: the paper deck by default, --quick, or --deck (its run
+# name drops "indentation_"); only the paper deck carries the issue's 20-minute goal.
+root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+paper_deck = os.path.join(root, "decks", "indentation_paper.yaml")
+thick_deck = os.path.join(root, "decks", "indentation_thick.yaml")
+check(vi.choose_deck(False, None) == (paper_deck, "paper", True),
+      f"choose_deck default: {vi.choose_deck(False, None)}")
+check(vi.choose_deck(True, None)[1:] == ("quick", False),
+      f"choose_deck --quick: {vi.choose_deck(True, None)}")
+check(vi.choose_deck(False, thick_deck) == (thick_deck, "thick", False),
+      f"choose_deck --deck thick: {vi.choose_deck(False, thick_deck)}")
+check(vi.choose_deck(False, paper_deck)[2], "choose_deck --deck of the paper deck is the paper's")
+for bad in ((True, thick_deck), (False, os.path.join(root, "decks", "no_such_deck.yaml"))):
+    try:
+        vi.choose_deck(*bad)
+        check(False, f"choose_deck{bad} did not refuse")
+    except ValueError as e:
+        check("--deck" in str(e), f"choose_deck{bad}: message {e}")
 
 # validate_table1's damage onset on a hand-made run folder: the stress rises 1 MPa per step
 # to its peak at step 80, then drops; the first critical element (step 35) comes at 35 MPa;
