@@ -29,8 +29,9 @@
 # So this scene's P_f^max lies below the experiment's 200-500 mN on both samples. What ends
 # the run: a median crack through the axis, rising from the support, splits the block in
 # the last few per cent of the load (crack_pattern.png). The same scene 30 um thick
-# (decks/indentation_thick.yaml, 120 000 elements) splits later: P_f^max 352 mN, cone
-# 28.2 deg, surface diameter 14.8 um, but a 17.5 um long cone (seed 1).
+# (decks/indentation_thick.yaml, 120 000 elements) splits later: P_f^max 352 / 342 mN,
+# cone 28.2 / 28.3 deg, surface diameter 14.8 / 14.3 um, but 17.5 / 18.3 um long (seeds 1
+# and 2).
 # Element stress: failure.contact_loads true (the default) adds the support's reactions
 # and the indenter's contact forces to the stress of the elements they act on. With false
 # (the beams only, eq. 2 literally) the same seeds gave P_f^max 180 and 164 mN.

@@ -21,6 +21,9 @@
 #   angle (deg)     29.7   28.7   29.2   28.5   28.3   28.1
 #   length (um)      8.4   12.2   13.4   15.7   17.4   17.7
 #   diameter (um)   12.3   13.8   14.0   14.0   14.1   14.1
+# A second sample (--set sample.seed=2; 2 threads, 43 894 steps, 1 400 s in the same slow
+# period): P_f 26.2 / 341.7 mN (paper deck 14.7 / 158.2), cone at P_f^max 28.3 deg (spread
+# 13.8), 18.3 um, 14.3 um; at 150 mN 27.7 deg, 8.1 um, 11.1 um.
 # At 150 mN this block's cone has the paper's shape (29.7 deg, 8.4 um, 12.3 um); the paper
 # deck's at the same load: 33.0 deg, 7.6 um, 16.1 um. So the 20 um block's support limits
 # P_f^max in our model, and what we miss against the paper's Table 5 is then the cone length.
