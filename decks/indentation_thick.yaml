@@ -6,17 +6,18 @@
 #   scripts/validate_indentation --deck decks/indentation_thick.yaml   (beside Table 5)
 # In the 20 um block the run ends with a median crack through the axis that rises from the
 # frictionless support and splits the block (crack_pattern.png of the paper deck), at
-# P_f^max = 175 mN on seed 1, while the cone is still growing. A 50 MPa glass slab on a
-# frictionless base is in tension at its bottom under a load of order P / H^2, so a thicker
-# block delays that split. Measured here (seed 1, threshold 33.715 MPa, 1 thread): 43 468
-# steps to ruin in 2 028 s, in one of the machine's slow periods (the paper deck took 636 s
-# on 2 threads in the same hour, against 339 s in a fast one). P_f^min 18.8 mN (paper deck
+# P_f^max = 175 mN on seed 1, while the cone is still growing. The stresses the load sets
+# up at the support fall with the block's thickness H (as P / H^2 far below the contact),
+# so a thicker block should split later, and it does. Measured here (seed 1, threshold
+# 33.715 MPa, 1 thread): 43 468 steps to ruin in 2 028 s, in one of the machine's slow
+# periods (the paper deck took 636 s on 2 threads in the same hour, against 339 s in a fast
+# one). P_f^min 18.8 mN (paper deck
 # 19.5), P_f^max 351.8 mN (paper deck 175.2; the experiment's range is 200-500 mN, the
 # paper's simulation 320 mN). Cone at P_f^max: angle 28.2 deg (sector spread 2.1; paper
 # 27-28), surface diameter 14.8 um (paper 13.5, experiment 15.0), length 17.5 um (paper
 # 7.8-8.3): our cone keeps growing with the load, and by 300 mN its surface ring reaches the
-# block's side faces. The same fits as the load grows (scripts/validate_indentation's
-# growth rows, seed 1):
+# block's side faces. The same fits as the load grows (the fit of scripts/
+# validate_indentation's growth rows, on the critical elements up to each load; seed 1):
 #   load (mN)        150    175    200    250    300    350
 #   angle (deg)     29.7   28.7   29.2   28.5   28.3   28.1
 #   length (um)      8.4   12.2   13.4   15.7   17.4   17.7
@@ -25,8 +26,9 @@
 # period): P_f 26.2 / 341.7 mN (paper deck 14.7 / 158.2), cone at P_f^max 28.3 deg (spread
 # 13.8), 18.3 um, 14.3 um; at 150 mN 27.7 deg, 8.1 um, 11.1 um.
 # At 150 mN this block's cone has the paper's shape (29.7 deg, 8.4 um, 12.3 um); the paper
-# deck's at the same load: 33.0 deg, 7.6 um, 16.1 um. So the 20 um block's support limits
-# P_f^max in our model, and what we miss against the paper's Table 5 is then the cone length.
+# deck's at the same load: 33.0 deg, 7.6 um, 16.1 um. So in our model the 20 um block's
+# split from its support limits P_f^max; without it, what we miss against the paper's
+# Table 5 is the cone length.
 include: [indentation_paper.yaml]
 title: spherical indentation (paper scene, 30 um thick block)
 sample:
