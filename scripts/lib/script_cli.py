@@ -63,6 +63,14 @@ def executable(path, who):
     return path
 
 
+def granosim_binary(path, who):
+    """The granosim binary a script runs: `path` (its --bin), else $GRANOSIM_BIN, else the
+    project's build/granosim; exits with a message unless it is an executable file."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return executable(
+        path or os.environ.get("GRANOSIM_BIN") or os.path.join(root, "build", "granosim"), who)
+
+
 @contextlib.contextmanager
 def reading(path):
     """Marks what is read inside the block: an error there (a truncated row, a damaged HDF5
