@@ -634,6 +634,8 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
         py + "packing_profile " + dir + "/not_a_sample.h5 --voxel 0.001",
         py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir,
         py + "validate_indentation --deck " + dir + "/no_such_deck.yaml",
+        py + "fuzz_decks --jobs 0", py + "fuzz_decks --keys '('",
+        py + "fuzz_decks --decks " + dir + "/no_such_deck.yaml", py + "fuzz_decks --keys zzz_none",
         py + "validate_indentation --quick --deck " + kSource + "/decks/indentation_thick.yaml",
         py + "plot_indentation " + dir + "/no_such_run",
         py + "sweep_indentation --bin " + dir + "/no_such_binary",
