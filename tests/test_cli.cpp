@@ -627,19 +627,28 @@ TEST_CASE("cli: the scripts refuse bad arguments and inputs without a traceback"
   std::ofstream(dir + "/not_a_sample.h5") << "plain text\n";
   const std::string py = "/usr/bin/python3 " + kSource + "/scripts/";
   for (const std::string& cmd :
-       {py + "validate_table1 --seeds ''", py + "convergence_failure --elements 0",
-        py + "sweep_indentation --velocities a,b", py + "sweep_indentation --seeds 1,x",
-        py + "sweep_indentation --time-steps 0", py + "plot_fabric --bins 0 x.csv",
+       {py + "validate_table1 --seeds ''",
+        py + "convergence_failure --elements 0",
+        py + "sweep_indentation --velocities a,b",
+        py + "sweep_indentation --seeds 1,x",
+        py + "sweep_indentation --time-steps 0",
+        py + "plot_fabric --bins 0 x.csv",
+        py + "sweep_indentation --deck " + dir + "/no_such_deck.yaml",
+        py + "sweep_indentation --elements 0,none",
         py + "packing_profile " + dir + "/not_a_sample.h5",
         py + "packing_profile " + dir + "/not_a_sample.h5 --voxel 0.001",
-        py + "plot_indentation " + dir, py + "validate_indentation --bin " + dir,
+        py + "plot_indentation " + dir,
+        py + "validate_indentation --bin " + dir,
         py + "validate_indentation --deck " + dir + "/no_such_deck.yaml",
-        py + "fuzz_decks --jobs 0", py + "fuzz_decks --keys '('",
-        py + "fuzz_decks --decks " + dir + "/no_such_deck.yaml", py + "fuzz_decks --keys zzz_none",
+        py + "fuzz_decks --jobs 0",
+        py + "fuzz_decks --keys '('",
+        py + "fuzz_decks --decks " + dir + "/no_such_deck.yaml",
+        py + "fuzz_decks --keys zzz_none",
         py + "validate_indentation --quick --deck " + kSource + "/decks/indentation_thick.yaml",
         py + "plot_indentation " + dir + "/no_such_run",
         py + "sweep_indentation --bin " + dir + "/no_such_binary",
-        py + "study_failure_stability --rankine-thresholds 100", py + "stress_by_depth --strain -1",
+        py + "study_failure_stability --rankine-thresholds 100",
+        py + "stress_by_depth --strain -1",
         py + "convergence_elastic --seeds 0",
         py + "plot_fabric " + dir + "/curves.csv --out " + dir + "/no_such_folder/f.png"}) {
     const auto r = granosim::test::run_shell(cmd);
@@ -690,7 +699,7 @@ TEST_CASE("cli: the validation scripts' helix angle and statistics match closed 
 // sphere lattice and a cylinder, the fabric tensor of plot_fabric and plot_indentation's
 // readers and crack-point selection (tests/python/check_script_figures.py).
 TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
-  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 122);
+  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 125);
 }
 
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {

@@ -761,6 +761,43 @@ elif a[0] == "run":
                     r"\+9\.5 \+- 1\.5\s+\+0\.0 \+- 0\.0 no$", text, re.M) is not None,
           "sweep_indentation per-velocity row of 3 m/s: means over 2 samples, bias 9.5 +- 1.5 %, not kept")
 
+    # --deck: the given deck is the one checked and run (at each velocity, no element-count
+    # runs with --elements none); a deck that is not a file is refused before any run.
+    check(sw.element_counts("none") == [] and sw.element_counts(" None ") == []
+          and sw.element_counts("5000,20000") == [5000, 20000],
+          "element_counts: 'none' is no runs, else positive counts")
+    other_deck = os.path.join(work, "indentation_other.yaml")
+    with open(other_deck, "w") as f:
+        f.write("title: stand-in\n")
+    checked, ran = [], []
+
+    def deck_check(cmd, **k):
+        checked.append(cmd[-1])
+        return types.SimpleNamespace(stdout=resolved_deck)
+
+    def deck_run(bin_path, deck, out_dir, overrides=(), *a, **k):
+        ran.append((deck, out_dir, dict(kv.split("=", 1) for kv in overrides)))
+        return sweep_run(bin_path, deck, out_dir, overrides, *a, **k)
+    sw.V.subprocess = types.SimpleNamespace(run=deck_check)
+    sw.V.run_deck = deck_run
+    deck_out = os.path.join(work, "sweep_other")
+    code, text, figs = run_main(sw, ["--deck", other_deck, "--velocities", "0.3,1", "--elements",
+                                     "none", "--out", deck_out])
+    check(code in (0, None) and checked == [other_deck] and len(ran) == 2
+          and all(d == other_deck and o.startswith(deck_out) for d, o, _ in ran)
+          and sorted(ov["indenter.velocity"] for _, _, ov in ran) == ["0.3 m/s", "1.0 m/s"]
+          and figs.get("sweep_fastest_velocity_kept") == ("1", "m/s"),
+          f"sweep_indentation --deck: the deck checked {checked}, runs {ran}, figures {figs}")
+    ran.clear()
+    code, text, figs = run_main(sw, ["--deck", os.path.join(work, "no_such.yaml"), "--out",
+                                     os.path.join(work, "sweep_none")])
+    # (sys.exit with the message: script_cli.run_main makes it exit 2, as the cli test pins.)
+    check(isinstance(code, str) and "no_such.yaml: no such file" in code and not ran
+          and not os.path.exists(os.path.join(work, "sweep_none")),
+          f"sweep_indentation --deck with no such file: exit {code!r}, {len(ran)} runs")
+    sw.V.subprocess = types.SimpleNamespace(run=lambda *a, **k: types.SimpleNamespace(stdout=resolved_deck))
+    sw.V.run_deck = sweep_run
+
     # No run cracked (short runs: no critical load, no cone): every mean over the samples has a
     # nan standard error, and the chart still draws (matplotlib's errorbar raised StopIteration
     # on an all-nan yerr) and the figure lines say nan.
