@@ -29,6 +29,24 @@
 # deck's at the same load: 33.0 deg, 7.6 um, 16.1 um. So in our model the 20 um block's
 # split from its support limits P_f^max; without it, what we miss against the paper's
 # Table 5 is the cone length.
+# Velocity and time step on this block (scripts/sweep_indentation --deck
+# decks/indentation_thick.yaml --velocities 0.3,1,3 --elements none --time-steps 0.5
+# --threads 2, then --velocities 0.3,1 --seeds 2; fast period, 2 threads):
+#   setting (seed)           steps   wall s  P_f^min  P_f^max    angle   length diameter
+#   0.3 m/s (1)            134 395    1 741     18.9    321.7     28.8     17.7     14.3
+#   0.3 m/s (2)            132 948    1 772     26.0    317.8     28.9     18.2     13.7
+#   1 m/s (1)               43 468      599     18.8    351.8     28.2     17.5     14.8
+#   1 m/s (2)               43 894      583     26.2    341.7     28.3     18.3     14.3
+#   3 m/s (1)               17 037      249     18.7    392.1     28.0     18.9     15.6
+#   1 m/s, 1.5e-11 s (1)    88 878    1 225     18.8    352.6     28.6     17.6     13.9
+# (mN, deg, um.) At the paper's 0.3 m/s P_f^max is 321.7 and 317.8 mN (the paper's
+# simulation: 320 mN). Against it, 1 m/s keeps the answer by the sweep's rule, though
+# closer to the edge than in the quick scene: bias on seeds 1 and 2 P_f^min +0.0 +- 0.7 %,
+# P_f^max +8.4 +- 0.9 %, angle -0.6 +- 0.0 deg, 3.0 times faster (quick scene, 12 samples:
+# -3.4 +- 3.3 % on P_f^max). 3 m/s does not (P_f^max +21.9 % on seed 1). The paper's time
+# step 1.5e-11 s moves nothing that matters (3e-11 s against it: P_f^min 0.0 %, P_f^max
+# -0.2 %, angle -0.4 deg) and doubles the wall time. So the deck keeps the paper deck's
+# 1 m/s and 3e-11 s; its P_f^max reads about 8 % high against 0.3 m/s.
 include: [indentation_paper.yaml]
 title: spherical indentation (paper scene, 30 um thick block)
 sample:
