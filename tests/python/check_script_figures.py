@@ -778,6 +778,7 @@ elif a[0] == "run":
     def deck_run(bin_path, deck, out_dir, overrides=(), *a, **k):
         ran.append((deck, out_dir, dict(kv.split("=", 1) for kv in overrides)))
         return sweep_run(bin_path, deck, out_dir, overrides, *a, **k)
+    stand_ins = sw.V.subprocess, sw.V.run_deck  # restored after the --deck checks
     sw.V.subprocess = types.SimpleNamespace(run=deck_check)
     sw.V.run_deck = deck_run
     deck_out = os.path.join(work, "sweep_other")
@@ -795,8 +796,7 @@ elif a[0] == "run":
     check(isinstance(code, str) and "no_such.yaml: no such file" in code and not ran
           and not os.path.exists(os.path.join(work, "sweep_none")),
           f"sweep_indentation --deck with no such file: exit {code!r}, {len(ran)} runs")
-    sw.V.subprocess = types.SimpleNamespace(run=lambda *a, **k: types.SimpleNamespace(stdout=resolved_deck))
-    sw.V.run_deck = sweep_run
+    sw.V.subprocess, sw.V.run_deck = stand_ins
 
     # No run cracked (short runs: no critical load, no cone): every mean over the samples has a
     # nan standard error, and the chart still draws (matplotlib's errorbar raised StopIteration
