@@ -97,7 +97,9 @@ int dispatch(int argc, char** argv) {
     std::cout << granosim::schema_text();
     return 0;
   }
-  const granosim::DeckResult deck = granosim::load_deck(a.deck, a.overrides);
+  const granosim::DeckResult deck = granosim::load_deck(
+      a.deck, a.overrides,
+      calibrate->parsed() ? granosim::DeckUse::calibrate : granosim::DeckUse::run);
   for (const std::string& w : deck.warnings) std::cerr << "granosim: warning: " << w << "\n";
   if (check->parsed()) {
     std::cout << deck.resolved_text;

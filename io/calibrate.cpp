@@ -371,16 +371,18 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   }
 
   std::ostringstream y;
+  bool dropped_failure = false;
   const std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
   if (cb.elastic) {
     y << "# Calibrated micro parameters (granosim " << GRANOSIM_VERSION << ", " << date << ").\n"
       << "# Made by: " << command_line << "\n"
-      << "# " << cal.samples() << " samples of " << cal.elements()
-      << " elements; targets E_M = " << cb.young_modulus << " Pa, nu_M = " << target_nu
-      << "\n# Measured with these values: E_M = " << check.young.mean << " +- " << check.young.std
-      << " Pa, nu_M = " << check.poisson.mean << " +- " << check.poisson.std << "\n";
+      << "# " << cal.samples() << (cal.samples() == 1 ? " sample of " : " samples of ")
+      << cal.elements() << " elements; targets E_M = " << cb.young_modulus
+      << " Pa, nu_M = " << target_nu << "\n# Measured with these values: E_M = " << check.young.mean
+      << " +- " << check.young.std << " Pa, nu_M = " << check.poisson.mean << " +- "
+      << check.poisson.std << "\n";
     if (!nu_ok)
       y << "# NOT CONVERGED: nu_M missed the target by more than calibrate.poisson_tolerance ("
         << cb.poisson_tolerance << ") after " << cb.max_iterations
@@ -389,6 +391,13 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
     y << "beam:\n  young_modulus: " << g17(young)
       << "\n  poisson_ratio: " << g17(config.beam.poisson_ratio)
       << "\n  radius_ratio: " << g17(ratio) << "\n";
+    // A failure threshold belongs to the beam parameters it was fitted with, so the new
+    // fragment has none; said (after the fragment is written) when an old one is dropped.
+    if (!cb.failure) {
+      std::ifstream in(frag);
+      for (std::string line; !dropped_failure && std::getline(in, line);)
+        dropped_failure = line.rfind("failure:", 0) == 0;
+    }
   } else {
     // The beam part as it stands in the fragment (its own calibration's record), or the
     // deck's values when there is no fragment yet.
@@ -422,9 +431,10 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
     y << "# Failure calibration (paper section 5, Fig. 8; granosim " << GRANOSIM_VERSION << ", "
       << date << "), made by:\n#   " << command_line << "\n";
     std::snprintf(line, sizeof line,
-                  "# tensile runs to failure (strain rate %g /s) on %zu samples of %lld elements "
-                  "(seeds %llu-%llu) at thresholds %s MPa:\n",
-                  config.test.strain_rate, cal.samples(), static_cast<long long>(cal.elements()),
+                  "# tensile runs to failure (strain rate %g /s) on %zu sample%s of %lld "
+                  "elements (seeds %llu-%llu) at thresholds %s MPa:\n",
+                  config.test.strain_rate, cal.samples(), cal.samples() == 1 ? "" : "s",
+                  static_cast<long long>(cal.elements()),
                   static_cast<unsigned long long>(cal.seeds().front()),
                   static_cast<unsigned long long>(cal.seeds().back()), thresholds.c_str());
     y << line;
@@ -497,6 +507,13 @@ int calibrate_config(const RunConfig& config, const std::string& deck_path,
   s.set("calibrate.fragment", frag);
   s.write((fs::path(dir) / "summary.yaml").string());
   say(opt.quiet, "calibrate: wrote %s (%.1f s)\n", frag.c_str(), wall);
+  if (dropped_failure)
+    std::fprintf(stderr,
+                 "calibrate: note: %s had a failure section, fitted with the old beam "
+                 "parameters; it is not kept, and decks that need a failure threshold refuse "
+                 "to run until the failure step (calibrate.elastic: false, calibrate.failure: "
+                 "true, as in decks/calibrate_failure.yaml) writes a new one\n",
+                 frag.c_str());
   if (!nu_ok) {
     std::fprintf(stderr,
                  "granosim: calibrate: nu_M did not reach the tolerance in %lld iteration%s "

@@ -1278,7 +1278,7 @@ void check_buildable(const Reader& r, const SampleSpec& s) {
   }
 }
 
-RunConfig map_config(Store& st, Errors& e) {
+RunConfig map_config(Store& st, Errors& e, DeckUse use) {
   Reader r(st, e);
   RunConfig c;
   c.title = r.word("title");
@@ -1305,9 +1305,10 @@ RunConfig map_config(Store& st, Errors& e) {
   f.volume = pick(r.word("failure.volume"),
                   {std::pair{"fraction", StressVolume::fraction}, {"sphere", StressVolume::sphere}});
   f.contact_loads = r.flag("failure.contact_loads", true);
-  if (f.criterion == CriterionKind::hydrostatic)
+  // `calibrate` sets the criterion and threshold of each of its runs (DeckUse).
+  if (f.criterion == CriterionKind::hydrostatic && use != DeckUse::calibrate)
     r.require("failure.hydrostatic_threshold", "failure.criterion");
-  if (f.criterion == CriterionKind::rankine)
+  if (f.criterion == CriterionKind::rankine && use != DeckUse::calibrate)
     r.require("failure.rankine_threshold", "failure.criterion");
   // A threshold without a criterion: most likely a forgotten failure.criterion, and a run in
   // which nothing can break.
@@ -1594,7 +1595,8 @@ std::string resolved_text(const Store& st) {
 DeckError::DeckError(std::vector<std::string> msgs)
     : UserError(join(msgs, "\n")), messages(std::move(msgs)) {}
 
-DeckResult load_deck(const std::string& path, const std::vector<std::string>& overrides) {
+DeckResult load_deck(const std::string& path, const std::vector<std::string>& overrides,
+                     DeckUse use) {
   Errors errors;
   Loader loader(errors);
   std::optional<Tree> root = loader.load(path, nullptr, "");
@@ -1605,7 +1607,7 @@ DeckResult load_deck(const std::string& path, const std::vector<std::string>& ov
   st.sections[""] = root->src;
   walk(*root, "", "", st, errors);
   fill_defaults(st, errors);
-  RunConfig config = map_config(st, errors);
+  RunConfig config = map_config(st, errors, use);
   if (!errors.empty()) throw DeckError(errors.list);
 
   DeckResult result;

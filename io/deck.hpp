@@ -28,10 +28,17 @@ struct DeckResult {
   std::vector<std::string> warnings;
 };
 
+// The command a deck is loaded for. `calibrate` runs its own failure settings (its elastic
+// steps without failure, its failure step at each threshold it tries), so it does not need
+// the deck's failure threshold: after `granosim calibrate` of the elastic part, the fragment
+// holds no failure section until the failure step writes one. Every other command needs it.
+enum class DeckUse { run, calibrate };
+
 // Loads the deck at `path`, merges its includes, applies `overrides` ("key.path=value",
 // e.g. "boundary[1].velocity=[0, -1, 0]", "beam.young_modulus=10 GPa"; an empty value
 // restores the default), validates every key and maps it to RunConfig. Writes nothing.
 // Throws DeckError listing every error found.
-DeckResult load_deck(const std::string& path, const std::vector<std::string>& overrides = {});
+DeckResult load_deck(const std::string& path, const std::vector<std::string>& overrides = {},
+                     DeckUse use = DeckUse::run);
 
 }  // namespace granosim

@@ -460,6 +460,58 @@ TEST_CASE("tensile: calibrate fits the elastic targets and the failure threshold
   }
 }
 
+// The README's two calibration commands in a row, in a copy of decks/ (small samples): the
+// elastic step writes a fragment without a failure section (its threshold belonged to the
+// old beams) and says so; a run of a deck that needs the threshold is refused until the
+// failure step, which needs none from the deck (io/deck.hpp, DeckUse), has written one.
+TEST_CASE("tensile: calibrate's elastic step, then its failure step, from the dropped threshold",
+          "[tensile][cli]") {
+  const std::string dir = scratch("calibrate_chain");
+  fs::create_directories(dir);
+  fs::copy(kSource + "/decks", dir + "/decks", fs::copy_options::recursive);
+  const std::string decks = dir + "/decks", frag = decks + "/materials/silica.yaml";
+  REQUIRE(YAML::LoadFile(frag)["failure"]);  // the committed one has a threshold
+  const Cli elastic =
+      run_cli("calibrate " + decks +
+              "/calibrate_silica.yaml --set sample.elements=1000 --set calibrate.seeds=1"
+              " --set calibrate.radius_ratio_min=0.6 --set calibrate.radius_ratio_max=0.8"
+              " --set calibrate.output=" +
+              frag + " --threads 2 --quiet --out " + dir + "/elastic");
+  INFO(elastic.output);
+  REQUIRE(elastic.code == 0);
+  CHECK_THAT(elastic.output, Catch::Contains("had a failure section, fitted with the old beam"));
+  const YAML::Node beams = YAML::LoadFile(frag);
+  CHECK_FALSE(beams["failure"]);
+  const double young = beams["beam"]["young_modulus"].as<double>();
+
+  const Cli refused = run_cli("run " + decks + "/tensile.yaml --out " + dir + "/refused");
+  CHECK(refused.code == 2);
+  CHECK_THAT(refused.output, Catch::Contains("failure.hydrostatic_threshold: expected a pressure"));
+  CHECK_FALSE(fs::exists(dir + "/refused"));
+  // calibrate does not read the threshold, whatever its criterion, so a failure-less
+  // fragment is no error for it; every other command still needs one.
+  CHECK_NOTHROW(load_deck(decks + "/calibrate_failure.yaml", {}, DeckUse::calibrate));
+  CHECK_THROWS_WITH(load_deck(decks + "/calibrate_failure.yaml"),
+                    Catch::Contains("failure.hydrostatic_threshold"));
+  CHECK_NOTHROW(
+      load_deck(decks + "/tensile.yaml", {"failure.criterion=rankine"}, DeckUse::calibrate));
+
+  const Cli failure = run_cli("calibrate " + decks +
+                              "/calibrate_failure.yaml --set sample.elements=2000"
+                              " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
+                              " --threads 2 --quiet --out " +
+                              dir + "/failure");
+  INFO(failure.output);
+  REQUIRE(failure.code == 0);
+  CHECK_THAT(failure.output, !Catch::Contains("had a failure section"));
+  const YAML::Node both = YAML::LoadFile(frag);
+  CHECK(both["beam"]["young_modulus"].as<double>() == young);  // the elastic step's beams
+  const double threshold = both["failure"]["hydrostatic_threshold"].as<double>();
+  CHECK(threshold > 24e6);  // bracketed by the trial thresholds
+  CHECK(threshold < 36e6);
+  CHECK(load_deck(decks + "/tensile.yaml").config.failure.hydrostatic_threshold == threshold);
+}
+
 TEST_CASE("tensile: the committed reference numbers equal the shared ones", "[tensile]") {
   const std::string shared = test::shared_reference(kSource);
   if (!std::filesystem::exists(shared)) {  // a lone clone: only the committed copy exists
@@ -617,7 +669,7 @@ TEST_CASE("tensile: calibrate on a sample file makes one sample, not calibrate.s
   const YAML::Node y = YAML::LoadFile(opt.out_dir + "/summary.yaml")["calibrate"];
   CHECK(y["samples"].as<int>() == 1);
   CHECK(y["young_modulus_std_Pa"].as<double>() == 0.0);
-  CHECK_THAT(slurp(opt.out_dir + "/material.yaml"), Catch::Contains("# 1 samples of "));
+  CHECK_THAT(slurp(opt.out_dir + "/material.yaml"), Catch::Contains("# 1 sample of "));
 }
 
 namespace {
