@@ -32,6 +32,14 @@
 # (decks/indentation_thick.yaml, 120 000 elements) splits later: P_f^max 352 / 342 mN,
 # cone 28.2 / 28.3 deg, surface diameter 14.8 / 14.3 um, but 17.5 / 18.3 um long (seeds 1
 # and 2).
+# Hull edges: with sample.hull_edge_factor 1.5 (DESIGN.md's first value; cardinal 13.02,
+# the paper's 13) and its own calibration (E_mu 97.80 GPa, radius ratio 0.6865, threshold
+# 29.91 MPa; granosim calibrate decks/calibrate_silica.yaml, then decks/calibrate_failure.yaml,
+# both with --set sample.hull_edge_factor=1.5, in a copy of decks/), seeds 1 and 2 gave
+# P_f 36.7 / 194.0 and 44.6 / 188.7 mN, cones 30.2 and 30.6 deg, 12.8 and 12.8 um long,
+# 12.4 and 12.0 um across: P_f^max 11 and 19 % higher than with 2.5, still below 200 mN,
+# and the cones longer and narrower. So the skin's surface edges are not what keeps this
+# block below the experiment's range; the default stays 2.5 (core/sample/delaunay.cpp).
 # Element stress: failure.contact_loads true (the default) adds the support's reactions
 # and the indenter's contact forces to the stress of the elements they act on. With false
 # (the beams only, eq. 2 literally) the same seeds gave P_f^max 180 and 164 mN.
