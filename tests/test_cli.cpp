@@ -702,16 +702,30 @@ TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
   run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 125);
 }
 
+// The shortened bar_pull run of the regression test and of its reference (scripts/
+// update_references reads this line).
+const char* const kBarPullRegressionArgs =
+    " --quiet --set stop.max_steps=2000 --set output.fields=false";
+
+// scripts/update_references makes the reference with the test's own arguments.
+TEST_CASE("cli: update_references regenerates bar_pull with the regression test's arguments",
+          "[cli][regression]") {
+  const auto r = granosim::test::run_shell(kSource + "/scripts/update_references --dry-run");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.output,
+             Catch::Contains("/decks/bar_pull.yaml" + std::string(kBarPullRegressionArgs) +
+                             " -> tests/reference/bar_pull.csv\n"));
+}
+
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {
   // Reference made by scripts/update_references. Tolerance per column: 1e-6 of the column's
   // largest magnitude, plus 1e-9 of the largest magnitude among columns of the same unit
   // (round-off noise in a column that is physically zero, e.g. a transverse displacement).
   // The run is deterministic; the tolerance absorbs compiler/libm/FMA differences only.
   const std::string out = scratch("regression_bar");
-  auto r = run_cli("run " + kSource +
-                   "/decks/bar_pull.yaml --quiet --set stop.max_steps=2000 "
-                   "--set output.fields=false --out " +
-                   out);
+  auto r =
+      run_cli("run " + kSource + "/decks/bar_pull.yaml" + kBarPullRegressionArgs + " --out " + out);
   REQUIRE(r.code == 0);
   std::vector<std::string> ref_cols, cols;
   auto ref = granosim::read_csv(kSource + "/tests/reference/bar_pull.csv", ref_cols);
