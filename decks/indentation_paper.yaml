@@ -7,8 +7,8 @@
 #   scripts/validate_indentation            (runs this deck, prints Table 5 beside ours)
 #   granosim run decks/indentation_paper.yaml --threads 2 --out out/indentation_paper
 # Indenter velocity: 1 m/s, the fastest speed that keeps the answer of the paper's 0.3 m/s
-# in the quick scene's sweep on 12 samples (scripts/sweep_indentation --seeds 2,...,12; see
-# the quick deck): bias P_f^min +4.0 +- 2.5 %, P_f^max -3.4 +- 3.3 %, cone angle
+# in the quick scene's sweep on 12 samples (scripts/sweep_indentation
+# --seeds 2,3,4,5,6,7,8,9,10,11,12; see the quick deck): bias P_f^min +4.0 +- 2.5 %, P_f^max -3.4 +- 3.3 %, cone angle
 # +0.8 +- 1.9 deg (3 m/s: P_f^max +9.4 +- 2.7 %, at the edge of the 10 % tolerance).
 # Damping: local (Cundall) alpha 0.5, the paper's "purely numerical damping factor" (6.2).
 # Time step: 3e-11 s, twice the paper's 1.5e-11 s (the same element size as the paper's,

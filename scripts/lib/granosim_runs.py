@@ -50,7 +50,9 @@ def load_yaml(path):
 
 
 def reference():
-    """The paper's target numbers (shared/reference/andre2013.yaml)."""
+    """The paper's target numbers: $GRANOSIM_REFERENCE, else ../shared/reference/andre2013.yaml
+    beside the checkout, else shared/reference/ inside it, else the committed copy in
+    tests/reference/ (a test checks that it equals the shared one)."""
     for path in (os.environ.get("GRANOSIM_REFERENCE", ""), REFERENCE,
                  os.path.join(ROOT, "shared", "reference", "andre2013.yaml"),
                  os.path.join(ROOT, "tests", "reference", "andre2013.yaml")):  # committed copy

@@ -55,6 +55,12 @@ def positive_float(text):
     return x
 
 
+def description(doc):
+    """The --help description of a script: the first paragraph of its docstring, on one line
+    (its first line alone can stop mid-sentence)."""
+    return " ".join(doc.strip().split("\n\n")[0].split())
+
+
 def executable(path, who):
     """Exits with a message unless `path` is an executable file."""
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):

@@ -652,6 +652,16 @@ elif a[0] == "run":
     check(pi.crack_points(ev2, "auto")[0].tolist() == [[1.0, 2.0, 3.0]]
           and pi.crack_points(ev2, "critical")[0].shape == (0, 3),
           "crack_points auto without critical elements: the broken beams")
+    no_ev = {"critical_elements": ev2["critical_elements"],
+             "broken_beams": {k: np.zeros(0) for k in ("step", "x_m", "y_m", "z_m")}}
+    check(pi.empty_pattern_warning(ev2, "auto") is None
+          and pi.empty_pattern_warning(ev2, "broken") is None
+          and "no critical elements" in pi.empty_pattern_warning(ev2, "critical")
+          and "no broken beams" in pi.empty_pattern_warning(no_ev, "auto")
+          and pi.empty_pattern_warning({}, "auto") is not None
+          and pi.empty_pattern_warning(ev, "critical") is None,
+          "empty_pattern_warning: only when the points --points draws are missing (a rankine "
+          "run's broken beams are a pattern)")
     summ = {"sample": {"radius_mean_m": 0.1},
             "indentation": {"critical_load_end_step": 50, "top_y_m": 10.0, "axis_x_m": 0.0,
                             "axis_z_m": 0.0, "critical_load_end_contact_radius_m": 1.0}}
@@ -747,7 +757,8 @@ elif a[0] == "run":
                                                                "surface_diameter_spread_m": 0.0}}},
                 wall, False)
     sw.V.binary = lambda path=None: "granosim"
-    sw.V.subprocess = types.SimpleNamespace(run=lambda *a, **k: types.SimpleNamespace(stdout=resolved_deck))
+    sw.V.subprocess = types.SimpleNamespace(run=lambda *a, **k: types.SimpleNamespace(stdout=resolved_deck,
+                                                                                   returncode=0))
     sw.V.run_deck = sweep_run
     code, text, figs = run_main(sw, ["--velocities", "0.3,1,3", "--seeds", "2", "--elements", "10000",
                                      "--time-steps", "2,3,4,8", "--out", os.path.join(work, "sweep")])
@@ -772,8 +783,14 @@ elif a[0] == "run":
     checked, ran = [], []
 
     def deck_check(cmd, **k):
-        checked.append(cmd[-1])
-        return types.SimpleNamespace(stdout=resolved_deck)
+        checked.append(cmd[2])
+        # granosim check applies --set (a stand-in for the one key used here)
+        sets = [cmd[k + 1] for k in range(3, len(cmd) - 1) if cmd[k] == "--set"]
+        text = resolved_deck
+        for kv in sets:
+            if kv.startswith("sample.elements="):
+                text = text.replace("elements: 10000", "elements: " + kv.split("=", 1)[1])
+        return types.SimpleNamespace(stdout=text, returncode=0)
 
     def deck_run(bin_path, deck, out_dir, overrides=(), *a, **k):
         ran.append((deck, out_dir, dict(kv.split("=", 1) for kv in overrides)))
@@ -789,6 +806,19 @@ elif a[0] == "run":
           and sorted(ov["indenter.velocity"] for _, _, ov in ran) == ["0.3 m/s", "1.0 m/s"]
           and figs.get("sweep_fastest_velocity_kept") == ("1", "m/s"),
           f"sweep_indentation --deck: the deck checked {checked}, runs {ran}, figures {figs}")
+    # --set changes the base deck (the reference's and every run's element count here), and
+    # the sweep's own keys come after it (the element-count runs keep their counts).
+    ran.clear()
+    checked.clear()
+    code, text, figs = run_main(sw, ["--deck", other_deck, "--velocities", "1", "--elements",
+                                     "2000,3000", "--element-velocity", "1", "--set", "sample.elements=3000", "--out",
+                                     os.path.join(work, "sweep_set")])
+    names = sorted(os.path.basename(o) for _, o, _ in ran)
+    counts = sorted(int(ov["sample.elements"]) for _, _, ov in ran)
+    check(code in (0, None) and checked == [other_deck] and names == ["v1_n2000", "v1_n3000"]
+          and counts == [2000, 3000],
+          f"sweep_indentation --set sample.elements=3000: runs {names}, elements {counts} "
+          f"(expected v1_n2000 and v1_n3000, the deck's 3000 run once)")
     ran.clear()
     code, text, figs = run_main(sw, ["--deck", os.path.join(work, "no_such.yaml"), "--out",
                                      os.path.join(work, "sweep_none")])
@@ -816,6 +846,21 @@ elif a[0] == "run":
           f"sweep_indentation with no cracked run: exit {code}, sweep.png drawn")
     check(figs.get("sweep_fastest_velocity_kept") == ("nan", "m/s"),
           f"sweep_indentation with no cracked run: no velocity kept ({figs.get('sweep_fastest_velocity_kept')})")
+
+    # Every script's --help opens with its docstring's whole first paragraph.
+    import script_cli
+    check(script_cli.description("A b\n  c d.\n\nMore.\n") == "A b c d.",
+          "script_cli.description: the first paragraph on one line")
+    cut = []
+    for name in ("convergence_elastic", "convergence_failure", "fuzz_decks", "packing_profile",
+                 "plot_fabric", "plot_indentation", "stress_by_depth", "study_failure_stability",
+                 "sweep_indentation", "validate_indentation", "validate_table1"):
+        mod = load(name)
+        code, text, _ = run_main(mod, ["--help"])
+        want = "".join(mod.__doc__.strip().split("\n\n")[0].split())
+        if code != 0 or want not in "".join(text.split()):
+            cut.append(name)
+    check(not cut, f"--help shows the docstring's first paragraph whole: not in {cut}")
 finally:
     gr.Runner = real_runner
     shutil.rmtree(work, ignore_errors=True)
