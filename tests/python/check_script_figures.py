@@ -806,17 +806,17 @@ elif a[0] == "run":
           and sorted(ov["indenter.velocity"] for _, _, ov in ran) == ["0.3 m/s", "1.0 m/s"]
           and figs.get("sweep_fastest_velocity_kept") == ("1", "m/s"),
           f"sweep_indentation --deck: the deck checked {checked}, runs {ran}, figures {figs}")
-    # --set changes the base deck (the reference's and every run's element count here), and
-    # the sweep's own keys come after it (the element-count runs keep their counts).
+    # --set changes the base deck (the reference's and every run's element count here; fields
+    # on), and the sweep's own keys come after it (the element-count runs keep their counts).
     ran.clear()
     checked.clear()
     code, text, figs = run_main(sw, ["--deck", other_deck, "--velocities", "1", "--elements",
-                                     "2000,3000", "--element-velocity", "1", "--set", "sample.elements=3000", "--out",
-                                     os.path.join(work, "sweep_set")])
+                                     "2000,3000", "--element-velocity", "1", "--set", "sample.elements=3000", "--set",
+                                     "output.fields=true", "--out", os.path.join(work, "sweep_set")])
     names = sorted(os.path.basename(o) for _, o, _ in ran)
     counts = sorted(int(ov["sample.elements"]) for _, _, ov in ran)
     check(code in (0, None) and checked == [other_deck] and names == ["v1_n2000", "v1_n3000"]
-          and counts == [2000, 3000],
+          and counts == [2000, 3000] and all(ov["output.fields"] == "true" for _, _, ov in ran),
           f"sweep_indentation --set sample.elements=3000: runs {names}, elements {counts} "
           f"(expected v1_n2000 and v1_n3000, the deck's 3000 run once)")
     ran.clear()
