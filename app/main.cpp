@@ -51,7 +51,13 @@ void add_common(CLI::App* cmd, Args& a, bool with_out) {
   cmd->add_option("--set", a.overrides, "Override a deck key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   if (with_out) {
-    cmd->add_option("--out", a.opt.out_dir, "Output directory (default out/<deck name>)");
+    // An empty --out (an unset shell variable) is refused, not read as the default folder.
+    cmd->add_option("--out", a.opt.out_dir, "Output directory (default out/<deck name>)")
+        ->check(CLI::Validator(
+            [](std::string& s) -> std::string {
+              return s.empty() ? "expected a directory path, found an empty value" : "";
+            },
+            "DIR"));
     cmd->add_option("--threads", a.opt.threads,
                     "OpenMP threads (default: OMP_NUM_THREADS if set, else all cores)")
         ->check(kThreadCount);

@@ -468,6 +468,12 @@ void apply_override(Tree& root, const std::string& text, Errors& e) {
               " for the quoted text that starts the value, found the end of the value");
     return;
   }
+  // An empty value restores the key's default, as an empty value in a deck does; said, since
+  // an unset shell variable (--set stop.max_steps=$N) gives it too.
+  if (value.empty())
+    e.warn(s, key,
+           "empty value: the key takes its default (granosim schema lists it), not the "
+           "deck's value");
   // The value is YAML ("[0, -1 m/s, 0]", "{enabled: true}"); text that YAML reads as something
   // else than intended ("run: two") or cannot read stays a plain string.
   Tree v;

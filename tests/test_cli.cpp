@@ -689,7 +689,7 @@ void run_python_checks(const std::string& modules, const std::string& script, in
 // units and validate_table1's damage onset on a hand-made run folder
 // (tests/python/check_script_measures.py: one line per failed check).
 TEST_CASE("cli: the validation scripts' helix angle and statistics match closed forms", "[cli]") {
-  run_python_checks("numpy, yaml", "check_script_measures.py", 42);
+  run_python_checks("numpy, yaml", "check_script_measures.py", 43);
 }
 
 // The figures the study scripts compute, on inputs whose answers are known by hand: the run
@@ -699,7 +699,7 @@ TEST_CASE("cli: the validation scripts' helix angle and statistics match closed 
 // sphere lattice and a cylinder, the fabric tensor of plot_fabric and plot_indentation's
 // readers and crack-point selection (tests/python/check_script_figures.py).
 TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
-  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 129);
+  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 139);
 }
 
 // The shortened bar_pull run of the regression test and of its reference (scripts/
@@ -887,6 +887,16 @@ TEST_CASE("cli: a bad --threads value is refused with a clear message", "[cli]")
                                          "to 1024, found '" +
                                          std::string(bad) + "'"));
     CHECK_FALSE(fs::exists(out));
+  }
+}
+
+TEST_CASE("cli: an empty --out is refused, not taken for the default folder", "[cli]") {
+  for (const char* cmd : {"run", "sample", "calibrate"}) {
+    const auto r =
+        run_cli(std::string(cmd) + " " + kSource + "/decks/bar_pull.yaml --quiet --out ''");
+    INFO(r.output);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.output, Catch::Contains("--out: expected a directory path, found an empty value"));
   }
 }
 

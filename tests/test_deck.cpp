@@ -1,4 +1,5 @@
 // Deck loading: units, defaults, includes, overrides, resolved text, schema, bad decks.
+#include <algorithm>
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -317,6 +318,12 @@ TEST_CASE("overrides given with --set win over the deck and its includes", "[dec
   CHECK(c.groups[1].velocity == Vec3(0, -1, 0));
   CHECK(c.integrator.auto_time_step);
   CHECK(c.stop.max_travel == kInfinity);  // empty value: back to the default
+  // and said so, once (an unset shell variable gives it as well)
+  const std::string empty_warning =
+      "--set stop.max_travel=: stop.max_travel: empty value: the key takes its default "
+      "(granosim schema lists it), not the deck's value";
+  CHECK(std::count(r.warnings.begin(), r.warnings.end(), empty_warning) == 1);
+  CHECK(r.warnings.size() == 2);  // and integrator.alpha, which beta damping leaves unused
   CHECK(c.integrator.damping == DampingKind::beta);
   CHECK(c.integrator.beta == 1.5);
   CHECK(c.title == "run: two");

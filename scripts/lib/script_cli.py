@@ -4,6 +4,7 @@ failed granosim command passes on its exit code)."""
 import argparse
 import contextlib
 import os
+import signal
 import sys
 
 
@@ -42,6 +43,17 @@ def floats(text):
 
 def positive_floats(text):
     return _list(text, float, True)
+
+
+def positive_int(text):
+    """A whole number >= 1 (--threads, --jobs): refused by argparse before anything runs."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, found '{text}'")
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, found '{text}'")
+    return v
 
 
 def positive_float(text):
@@ -99,7 +111,12 @@ def child_failed(message, rc):
 def run_main(main, name):
     """Runs main(). Anything it did not foresee (a truncated CSV, a damaged HDF5 or YAML file,
     an output path that cannot be written) ends with one line and exit code 2 instead of a
-    Python traceback; GRANOSIM_TRACEBACK=1 shows the traceback."""
+    Python traceback; GRANOSIM_TRACEBACK=1 shows the traceback. SIGTERM ends it with 143
+    like SIGINT with 130, through an exception, so that the granosim command it waits for
+    (subprocess.run) is killed with it instead of running on alone."""
+    def terminated(signum, frame):
+        raise SystemExit(143)
+    signal.signal(signal.SIGTERM, terminated)
     try:
         main()
     except KeyboardInterrupt:

@@ -657,7 +657,8 @@ elif a[0] == "run":
     check(pi.empty_pattern_warning(ev2, "auto") is None
           and pi.empty_pattern_warning(ev2, "broken") is None
           and "no critical elements" in pi.empty_pattern_warning(ev2, "critical")
-          and "no broken beams" in pi.empty_pattern_warning(no_ev, "auto")
+          and "no critical elements or broken beams" in pi.empty_pattern_warning(no_ev, "auto")
+          and "no broken beams" in pi.empty_pattern_warning(no_ev, "broken")
           and pi.empty_pattern_warning({}, "auto") is not None
           and pi.empty_pattern_warning(ev, "critical") is None,
           "empty_pattern_warning: only when the points --points draws are missing (a rankine "
@@ -697,6 +698,53 @@ elif a[0] == "run":
     check(cone["sectors_used"] == 8 and close(cone["angle_deg"], 30.0, 1e-9),
           f"cone_of_run without the summary's radius: {cone['sectors_used']} sectors, "
           f"{cone['angle_deg']} deg (expected 8, 30)")
+
+    # Loads not reached are nan: P_f^min at step -1; P_f^max and its cone before the cone
+    # zone ended (a run stopped first: its largest load so far is no P_f^max).
+    def run_summary(ended, start_step=10):
+        return {"run": {"status": "interrupted", "stop_reason": "interrupted"},
+                "indentation": {"critical_load_start_N": 0.02, "critical_load_start_step": start_step,
+                                "critical_load_end_N": 0.09, "critical_load_end_step": 90,
+                                "cone_zone_ended": ended,
+                                "cone_at_critical_load_end": {"angle_deg": 33.0, "length_m": 2e-6}}}
+    s_un = run_summary(0)
+    note = pi.unreached_as_nan(s_un)
+    ind = s_un["indentation"]
+    check(note is not None and "P_f^max not reached" in note and "interrupted" in note
+          and ind["critical_load_start_N"] == 0.02 and math.isnan(ind["critical_load_end_N"])
+          and math.isnan(ind["critical_load_end_step"])
+          and math.isnan(ind["cone_at_critical_load_end"]["angle_deg"]),
+          f"unreached_as_nan before the cone zone ended: P_f^max and its cone nan ({note}, {ind})")
+    s_end = run_summary(1)
+    check(pi.unreached_as_nan(s_end) is None and s_end == run_summary(1),
+          "unreached_as_nan after the cone zone ended: the summary as it was")
+    s_none = run_summary(0, start_step=-1)
+    pi.unreached_as_nan(s_none)
+    check(math.isnan(s_none["indentation"]["critical_load_start_N"])
+          and math.isnan(s_none["indentation"]["critical_load_start_step"]),
+          "unreached_as_nan: P_f^min at step -1 (not reached) is nan")
+
+    # validate_indentation's run cache (run_deck): a finished run is reused; a summary that
+    # another run wrote into its folder since is not (a stand-in granosim writes the runs).
+    fake = os.path.join(work, "fake_granosim")
+    with open(fake, "w") as f:
+        f.write("#!/bin/sh\ncase \"$1\" in\n  check) echo 'sample: {elements: 10}' ;;\n"
+                "  run) while [ $# -gt 0 ]; do [ \"$1\" = --out ] && out=$2; shift; done\n"
+                "       printf 'run:\\n  status: ok\\n  steps: 7\\n' > \"$out/summary.yaml\" ;;\n"
+                "esac\n")
+    os.chmod(fake, 0o755)
+    vc = load("validate_indentation")
+    cache_dir = os.path.join(work, "cache_run")
+    quiet = lambda *a: None  # noqa: E731
+    first = vc.run_deck(fake, "deck.yaml", cache_dir, log=quiet)
+    again = vc.run_deck(fake, "deck.yaml", cache_dir, log=quiet)
+    with open(os.path.join(cache_dir, "summary.yaml"), "w") as f:
+        f.write("run:\n  status: ok\n  steps: 500\n")
+    other = vc.run_deck(fake, "deck.yaml", cache_dir, log=quiet)
+    check(not first[2] and again[2] and again[0]["run"]["steps"] == 7
+          and not other[2] and other[0]["run"]["steps"] == 7,
+          f"run_deck: reused {first[2]}, {again[2]}, {other[2]} (expected no, yes, no: the "
+          f"summary another run wrote is not reused), steps {other[0]['run']['steps']}")
 
     # ---- sweep_indentation --------------------------------------------------------------------
     sw = load("sweep_indentation")
@@ -750,7 +798,7 @@ elif a[0] == "run":
         pmin, pmax, angle, wall = val
         return ({"run": run, "sample": {"beams": 100},
                  "indentation": {"critical_load_start_N": pmin, "critical_load_end_N": pmax,
-                                 "hertz_band_share": 1.0,
+                                 "cone_zone_ended": 1, "hertz_band_share": 1.0,
                                  "cone_at_critical_load_end": {"angle_deg": angle, "angle_spread_deg": 1.0,
                                                                "length_m": 5e-6, "length_spread_m": 0.0,
                                                                "surface_diameter_m": 1e-5,
@@ -861,6 +909,35 @@ elif a[0] == "run":
         if code != 0 or want not in "".join(text.split()):
             cut.append(name)
     check(not cut, f"--help shows the docstring's first paragraph whole: not in {cut}")
+
+    # SIGTERM ends a script with 143 and kills the command it waits for (30 s of sleep here).
+    import signal
+    import subprocess
+    import threading
+    import time
+
+    def sleeper():
+        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGTERM)).start()
+        subprocess.run(["sleep", "30"])
+    t0 = time.monotonic()
+    try:
+        script_cli.run_main(sleeper, "sleeper")
+        code = 0
+    except SystemExit as e:
+        code = e.code
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    waited = time.monotonic() - t0
+    check(code == 143 and waited < 10.0,
+          f"run_main on SIGTERM: exit {code} after {waited:.1f} s (expected 143, the child killed)")
+    check([script_cli.positive_int(t) for t in ("1", "16")] == [1, 16],
+          "positive_int of whole numbers >= 1")
+    for bad in ("0", "-2", "1.5", "two"):
+        try:
+            script_cli.positive_int(bad)
+            check(False, f"positive_int({bad!r}) did not refuse")
+        except Exception as e:  # argparse.ArgumentTypeError
+            check("whole number >= 1" in str(e), f"positive_int({bad!r}): {e}")
 finally:
     gr.Runner = real_runner
     shutil.rmtree(work, ignore_errors=True)

@@ -144,6 +144,7 @@ cone = {"angle_deg": 27.5, "angle_spread_deg": 2.0, "length_m": 8.1e-6,
         "length_spread_m": 0.5e-6, "surface_diameter_m": 13.5e-6,
         "surface_diameter_spread_m": 1.5e-6}
 summary = {"indentation": {"critical_load_start_N": 0.095, "critical_load_end_N": 0.32,
+                           "cone_zone_ended": 1,
                            "hertz_band_share": 0.9, "cone_at_critical_load_end": cone},
            "run": {"bond_steps_per_second": 2.0e8}}
 f = vi.figures(summary, 12.5)
@@ -153,6 +154,14 @@ expected = {"critical_load_start": 95.0, "critical_load_end": 320.0, "cone_angle
             "wall_time": 12.5, "ns_per_bond_step": 5.0}
 for k, v in expected.items():
     check(k in f and abs(f[k] - v) <= 1e-9 * abs(v), f"figures()[{k}] = {f.get(k)}, expected {v}")
+# A run stopped before the cone zone ended: its largest load so far is no P_f^max.
+unended = {**summary, "indentation": {**summary["indentation"], "cone_zone_ended": 0}}
+f = vi.figures(unended, 12.5)
+check(f["critical_load_start"] == 95.0 and f["hertz_band_share"] == 90.0
+      and all(math.isnan(f[k]) for k in ("critical_load_end", "cone_angle", "cone_angle_spread",
+                                          "cone_length", "cone_length_spread", "surface_diameter",
+                                          "surface_diameter_spread")),
+      f"figures() before the cone zone ended: P_f^max and the cone nan, the rest kept: {f}")
 f = vi.figures({"indentation": {"cone_at_critical_load_end": {"angle_deg": ".nan"}}}, 1.0)
 check(all(math.isnan(f[k]) for k in expected if k != "wall_time"),
       "figures() of a run with no cone and no speed: every figure but the wall time is nan")
