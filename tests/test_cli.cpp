@@ -699,7 +699,7 @@ TEST_CASE("cli: the validation scripts' helix angle and statistics match closed 
 // sphere lattice and a cylinder, the fabric tensor of plot_fabric and plot_indentation's
 // readers and crack-point selection (tests/python/check_script_figures.py).
 TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
-  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 139);
+  run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 140);
 }
 
 // The shortened bar_pull run of the regression test and of its reference (scripts/

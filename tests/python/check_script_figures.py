@@ -745,6 +745,20 @@ elif a[0] == "run":
           and not other[2] and other[0]["run"]["steps"] == 7,
           f"run_deck: reused {first[2]}, {again[2]}, {other[2]} (expected no, yes, no: the "
           f"summary another run wrote is not reused), steps {other[0]['run']['steps']}")
+    # A key file of the one-line form (before the digest): valid while the summary is no
+    # newer than it.
+    key_file = os.path.join(cache_dir, "run_key.txt")
+    summary_file = os.path.join(cache_dir, "summary.yaml")
+    key = open(key_file).read().split()[0]
+    with open(key_file, "w") as f:
+        f.write(key + "\n")
+    os.utime(summary_file, (1e9, 1e9))
+    legacy_kept = vc.cached_run(key, key_file, summary_file)
+    os.utime(summary_file, (4e9, 4e9))
+    legacy_newer = vc.cached_run(key, key_file, summary_file)
+    check(legacy_kept and not legacy_newer and not vc.cached_run("other", key_file, summary_file),
+          f"cached_run of a one-line key file: {legacy_kept}, {legacy_newer} (expected yes while "
+          "the summary is older, no once it is newer)")
 
     # ---- sweep_indentation --------------------------------------------------------------------
     sw = load("sweep_indentation")
