@@ -16,6 +16,7 @@
 #include "cli_support.hpp"
 #include "io/csv.hpp"
 #include "io/deck.hpp"
+#include "regression_args.hpp"
 #include "support.hpp"
 
 namespace fs = std::filesystem;
@@ -702,13 +703,10 @@ TEST_CASE("cli: the study scripts' figures match closed forms", "[cli]") {
   run_python_checks("numpy, yaml, h5py, matplotlib", "check_script_figures.py", 140);
 }
 
-// The shortened bar_pull run of the regression test and of its reference (scripts/
-// update_references reads this line).
-const char* const kBarPullRegressionArgs =
-    " --quiet --set stop.max_steps=2000 --set output.fields=false";
+using granosim::test::kBarPullRegressionArgs;
 
-// scripts/update_references makes the reference with the test's own arguments.
-TEST_CASE("cli: update_references regenerates bar_pull with the regression test's arguments",
+// scripts/update_references makes each reference with its test's own arguments.
+TEST_CASE("cli: update_references regenerates the references with the tests' arguments",
           "[cli][regression]") {
   const auto r = granosim::test::run_shell(kSource + "/scripts/update_references --dry-run");
   INFO(r.output);
@@ -716,6 +714,9 @@ TEST_CASE("cli: update_references regenerates bar_pull with the regression test'
   CHECK_THAT(r.output,
              Catch::Contains("/decks/bar_pull.yaml" + std::string(kBarPullRegressionArgs) +
                              " -> tests/reference/bar_pull.csv\n"));
+  CHECK_THAT(r.output, Catch::Contains("/decks/indentation_quick.yaml" +
+                                       std::string(granosim::test::kQuickRegressionArgs) +
+                                       " -> tests/reference/indentation_quick.csv\n"));
 }
 
 TEST_CASE("cli: deck regression, bar_pull against reference curves", "[cli][regression]") {

@@ -22,6 +22,7 @@
 #include "io/csv.hpp"
 #include "io/deck.hpp"
 #include "io/runner.hpp"
+#include "regression_args.hpp"
 
 using namespace granosim;
 namespace fs = std::filesystem;
@@ -146,27 +147,15 @@ using granosim::test::run_cli;
 
 }  // namespace
 
-// The shortened quick deck of the regression test and of its reference. Regenerate the
-// reference after a deliberate change of the physics, of the sample generation or of the
-// deck (say why in the commit message) with scripts/update_references, which reads this
-// line, and the P_f^min constants below from the summary of the same run:
+// The shortened quick deck of the regression test and of its reference
+// (tests/regression_args.hpp); the P_f^min constants below come from the summary of the same
+// run:
 //   build/granosim run decks/indentation_quick.yaml --quiet --set stop.max_steps=9000 \
 //     --set output.fields=false --out /tmp/iq && grep critical_load_start /tmp/iq/summary.yaml
-const char* const kRegressionArgs = " --quiet --set stop.max_steps=9000 --set output.fields=false";
+const char* const kRegressionArgs = granosim::test::kQuickRegressionArgs;
 constexpr std::size_t kElasticRows = 53;     // steps 0, 100, ..., 5 200
 constexpr double kFirstCriticalStep = 8135;  // P_f^min: first critical element of the cone region
 constexpr double kFirstCriticalLoad = 0.022724748436739682;  // N
-
-// scripts/update_references makes the reference with the test's own arguments.
-TEST_CASE("indentation deck: update_references regenerates the quick deck's reference alike",
-          "[indentation][regression]") {
-  const Cli r = granosim::test::run_shell(kSource + "/scripts/update_references --dry-run");
-  INFO(r.output);
-  REQUIRE(r.code == 0);
-  CHECK_THAT(r.output,
-             Catch::Contains("/decks/indentation_quick.yaml" + std::string(kRegressionArgs) +
-                             " -> tests/reference/indentation_quick.csv\n"));
-}
 
 TEST_CASE("indentation deck: regression of indentation_quick against reference curves",
           "[indentation][regression]") {
