@@ -25,6 +25,23 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Why a calibration run gave nothing to fit: the run stopped (stop.max_steps,
+// stop.max_time) before the test's first record, or a failure run stopped before failing.
+std::string stopped_early(const TestResult& r, const std::string& what, const std::string& before) {
+  return "stop: " + what + " stopped (" + r.stop_reason + ") after " + std::to_string(r.records) +
+         " test records, " + before + "; raise stop.max_steps or stop.max_time";
+}
+
+std::string not_failed(const TestResult& r, const RunConfig& c) {
+  if (r.stop_reason != "test_max_strain")
+    return stopped_early(r, "a failure run", "before the sample failed");
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "test.max_strain: a failure run reached max_strain %g without failing; raise it",
+                c.test.max_strain);
+  return line;
+}
+
 // A progress line on stdout, unless --quiet.
 template <class... A>
 void say(bool quiet, const char* fmt, A... args) {
@@ -96,6 +113,8 @@ class Calibrator {
     std::vector<double> e, nu;
     for (const auto& s : samples_) {
       const TestResult r = run_mechanical_test(s, c);
+      if (!std::isfinite(r.young_modulus) || !std::isfinite(r.poisson_ratio))
+        throw UserError(stopped_early(r, "an elastic run", "before a modulus could be fitted"));
       if (r.unconverged > 0)
         std::fprintf(stderr,
                      "calibrate: warning: %lld increments did not reach equilibrium "
@@ -123,9 +142,7 @@ class Calibrator {
     for (std::size_t k = 0; k < samples_.size(); ++k) {
       const auto t0 = std::chrono::steady_clock::now();
       const TestResult r = run_mechanical_test(samples_[k], c);
-      if (!r.failed)
-        throw UserError("test.max_strain: a failure run reached max_strain " +
-                        std::to_string(c.test.max_strain) + " without failing; raise it");
+      if (!r.failed) throw UserError(not_failed(r, c));
       s.push_back(r.peak_stress);
       failure_rows_.push_back(
           {threshold, static_cast<double>(seeds_[k]), r.peak_stress,

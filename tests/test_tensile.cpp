@@ -6,6 +6,7 @@
 #include <omp.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -202,6 +203,63 @@ TEST_CASE("tensile: E_M scales exactly with E_mu, nu_M does not move", "[tensile
   CHECK(r1.young_modulus > 0.0);
   CHECK(r2.young_modulus / r1.young_modulus == Approx(2.0).epsilon(5e-4));
   CHECK(std::abs(r2.poisson_ratio - r1.poisson_ratio) < 5e-4);
+}
+
+// core/scene/mechanical_test.cpp: the nominal strain never passes test.max_strain (the
+// increment that would cross it ends on it; the loading grips stop on it, with a record there
+// whatever test.check_interval), and a run stopped before its first record fits nothing (nan,
+// not a modulus of 0).
+TEST_CASE("tensile: the strain stops at max_strain; no record, no modulus", "[tensile]") {
+  const OneThread one_thread;
+  const Sample& s = small_sample();
+  const auto strains = [&](const std::vector<std::string>& sets, TestResult& r) {
+    std::vector<TestRecord> records;
+    r = run_mechanical_test(s, deck_config(sets), &records);
+    std::vector<double> out;
+    for (const auto& rec : records) out.push_back(rec.strain);
+    return out;
+  };
+  TestResult r;
+  CHECK(strains({"test.increment=1e-3", "test.max_strain=1e-4"}, r) == std::vector<double>{1e-4});
+  CHECK(r.stop_reason == "test_max_strain");
+  CHECK(strains({"test.increment=1.5e-4", "test.max_strain=2e-4", "test.increments=5"}, r) ==
+        std::vector<double>{1.5e-4, 2e-4});
+  const auto loading = strains({"test.method=loading", "test.strain_rate=1e5",
+                                "test.max_strain=3e-4", "test.check_interval=200"},
+                               r);
+  REQUIRE_FALSE(loading.empty());
+  CHECK(loading.back() == 3e-4);  // not the next multiple of 200 steps (4.9e-4)
+  CHECK(*std::max_element(loading.begin(), loading.end()) == 3e-4);
+  CHECK(r.stop_reason == "test_max_strain");
+  CHECK(strains({"stop.max_steps=150"}, r).empty());
+  CHECK(r.records == 0);
+  CHECK(r.stop_reason == "max_steps");
+  CHECK(std::isnan(r.young_modulus));
+  CHECK(std::isnan(r.poisson_ratio));
+  CHECK(std::isnan(r.modulus));
+  CHECK(std::isnan(r.peak_stress));
+}
+
+// io/calibrate.cpp: a calibration run that stopped before it could be measured says so
+// (it read as a Poisson target out of reach, or as a failure run past max_strain).
+TEST_CASE("tensile: calibrate names a run stopped by max_steps", "[tensile][cli]") {
+  const Cli elastic =
+      calibrate_small("--set stop.max_steps=150 --threads 2 --quiet", scratch("calibrate_stopped"));
+  INFO(elastic.output);
+  CHECK(elastic.code == 2);
+  CHECK_THAT(elastic.output,
+             Catch::Contains("stop: an elastic run stopped (max_steps) after 0 test "
+                             "records, before a modulus could be fitted"));
+  const Cli failure = run_cli("calibrate " + kSource +
+                              "/decks/calibrate_failure.yaml --set sample.elements=2000"
+                              " --set calibrate.seeds=1 --set calibrate.threshold_count=2"
+                              " --set stop.max_steps=300 --set calibrate.output=" +
+                              scratch("calibrate_failure_stopped.yaml") +
+                              " --threads 2 --quiet --out " + scratch("calibrate_failure_stopped"));
+  INFO(failure.output);
+  CHECK(failure.code == 2);
+  CHECK_THAT(failure.output, Catch::Contains("stop: a failure run stopped (max_steps) after "));
+  CHECK_THAT(failure.output, Catch::Contains("before the sample failed"));
 }
 
 TEST_CASE("tensile: relaxation and slow continuous loading give the same E_M", "[tensile]") {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -14,6 +15,8 @@
 namespace granosim {
 
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 Vec3 centroid(const Elements& el, const std::vector<Index>& idx) {
   Vec3 c = Vec3::Zero();
@@ -73,7 +76,7 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   for (Index i : right_) grip_mass_[1] += sim.el.mass[static_cast<std::size_t>(i)];
   if (spec.method == LoadingMethod::relaxation) {
     increment_ = 1;
-    set_strain(sim, spec.increment, true);
+    set_strain(sim, std::min(spec.increment, spec.max_strain), true);  // as every increment
   } else {
     start_loading(sim);
   }
@@ -216,12 +219,15 @@ void MechanicalTestStage::prescribe(Simulation& sim) {
     pending_increment_ = false;
     ++increment_;
     increment_start_ = sim.step;
-    set_strain(sim, static_cast<double>(increment_) * spec_.increment, true);
+    // The last increment ends at test.max_strain, never beyond it.
+    set_strain(sim, std::min(static_cast<double>(increment_) * spec_.increment, spec_.max_strain),
+               true);
     return;
   }
   if (spec_.method == LoadingMethod::loading) {
-    // Grips move with the nominal strain rate (their velocities: set_strain, constrain).
-    set_strain(sim, spec_.strain_rate * sim.time, false);
+    // Grips move with the nominal strain rate (their velocities: set_strain, constrain), up
+    // to test.max_strain, where after_forces stops the test at once.
+    set_strain(sim, std::min(spec_.strain_rate * sim.time, spec_.max_strain), false);
   } else if (free_axial) {
     set_strain(sim, lambda_, false);  // the grips at their new axial positions
   }
@@ -298,8 +304,10 @@ void MechanicalTestStage::after_forces(Simulation& sim) {
       done_reason_ = "test_max_strain";
     }
   };
+  const bool at_max_strain = lambda_ >= spec_.max_strain - 1e-15;
   if (spec_.method == LoadingMethod::loading) {
-    if (sim.step % spec_.check_interval != 0) return;
+    // A record every check_interval steps, and one at max_strain, whatever the step.
+    if (sim.step % spec_.check_interval != 0 && !at_max_strain) return;
     const TestRecord r = measure(sim);
     records_.push_back(r);
     finish_if_failed(r);
@@ -366,7 +374,13 @@ TestResult MechanicalTestStage::result() const {
       res.young_modulus = res.modulus;
       res.poisson_ratio = -slat / sxx;
     }
+  } else {
+    // Nothing to fit (no record at a positive strain: the run stopped before its first one):
+    // nan, not a modulus of 0.
+    res.modulus = kNaN;
+    if (spec_.kind == TestKind::tensile) res.young_modulus = res.poisson_ratio = kNaN;
   }
+  if (records_.empty()) res.peak_stress = res.peak_strain = kNaN;
   return res;
 }
 
@@ -376,11 +390,14 @@ TestResult run_mechanical_test(const Sample& sample, const RunConfig& config,
   State st = assemble(sample, config.material, config.beam);
   Simulation sim(std::move(st.elements), std::move(st.beams), config);
   setup_scene(sim, sample.shape);
-  sim.run();
+  const RunResult run = sim.run();
   const auto* test = sim.find_stage<MechanicalTestStage>();
   GRANOSIM_CHECK(test != nullptr, "mechanical test stage missing");
   if (records) *records = test->records();
-  return test->result();
+  TestResult res = test->result();
+  res.stop_reason = run.stop_reason;
+  res.records = static_cast<std::int64_t>(test->records().size());
+  return res;
 }
 
 }  // namespace granosim

@@ -45,6 +45,8 @@ struct TestResult {
   double peak_strain = 0.0;
   bool failed = false;         // the stress dropped below stop_drop × peak
   std::int64_t unconverged = 0;  // increments that did not reach equilibrium
+  std::int64_t records = 0;      // run_mechanical_test: the test's records
+  std::string stop_reason;       // run_mechanical_test: why the run stopped
 };
 
 class MechanicalTestStage : public Stage {
