@@ -1164,6 +1164,16 @@ void map_sample(Reader& r, SampleSpec& s) {
   }
   if (s.source == SampleSource::file) r.require("sample.file", "sample.source");
   if (s.source == SampleSource::list) r.require("sample.list.elements", "sample.source");
+  // A sample file holds the sample whole (shape, elements, beams, the seed that made it): the
+  // keys that would make one do nothing beside it (a deck written for generation, pointed at
+  // a file).
+  if (s.source == SampleSource::file)
+    for (const char* k :
+         {"sample.shape", "sample.size", "sample.radius", "sample.length", "sample.seed",
+          "sample.lattice", "sample.spacing", "sample.elements", "sample.mean_radius",
+          "sample.radius_dispersion", "sample.volume_fraction", "sample.bonding",
+          "sample.bond_cutoff", "sample.hull_edge_factor"})
+      r.unused(k, "the sample (shape, elements, beams) comes from sample.file");
   // A lattice's cutoff at exactly a neighbour shell (in units of the spacing, the elements'
   // diameter) bonds that shell or not by round-off.
   if (s.source == SampleSource::lattice && s.bonding == BondingKind::cutoff) {

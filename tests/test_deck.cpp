@@ -910,6 +910,20 @@ TEST_CASE("mechanical test settings: cylinder, grips, required keys", "[deck]") 
         "(0, inf) (required when test.method is loading), found nothing");
 }
 
+// io/deck.cpp map_sample: beside sample.file, the keys that would make a sample are named as
+// doing nothing (the minimal deck's size and spacing, and the two set here), the others not.
+TEST_CASE("a sample file's deck names its generation keys as having no effect", "[deck]") {
+  const std::string file = (kDecks / "good_basic.yaml").string();  // any existing file
+  const DeckResult r = load_minimal(
+      {"sample.source=file", "sample.file=" + file, "sample.elements=3000", "sample.seed=7"});
+  const std::string why =
+      "has no effect: the sample (shape, elements, beams) comes from sample.file";
+  for (const char* key : {"sample.size", "sample.spacing", "sample.elements", "sample.seed"})
+    CHECK_THAT(all_lines(r.warnings), Catch::Contains(std::string(key) + ": " + why));
+  CHECK(r.warnings.size() == 4);
+  CHECK(load_minimal({}).warnings.empty());  // generated: the same keys are the sample's
+}
+
 TEST_CASE("calibrate with neither step is refused", "[deck]") {
   const auto msgs = minimal_errors({"calibrate.elastic=false"});
   REQUIRE(msgs.size() == 1);
