@@ -240,6 +240,26 @@ TEST_CASE("tensile: the strain stops at max_strain; no record, no modulus", "[te
   CHECK(std::isnan(r.peak_stress));
 }
 
+// core/scene/scene.cpp: a boundary group that holds, moves or loads grip elements is refused
+// (it fought the grips: E_M read 733 GPa); one that only marks them unbreakable is not.
+TEST_CASE("tensile: a boundary group over the grips is refused unless it only marks them",
+          "[tensile]") {
+  const OneThread one_thread;
+  const Sample& s = small_sample();
+  for (const char* group :
+       {"{name: g, region: all, fix: [x]}", "{name: g, region: all, force: [1e-6, 0, 0]}",
+        "{name: g, region: all, velocity: [0, 1e-3, 0]}"}) {
+    INFO(group);
+    CHECK_THROWS_WITH(run_mechanical_test(s, deck_config({std::string("boundary=[") + group + "]",
+                                                          "test.max_strain=1e-4"})),
+                      Catch::Contains("boundary[0] (group 'g'): it holds, moves or loads") &&
+                          Catch::Contains("elements of the test's grips"));
+  }
+  CHECK_NOTHROW(
+      run_mechanical_test(s, deck_config({"boundary=[{name: g, region: all, breakable: false}]",
+                                          "test.max_strain=1e-4"})));
+}
+
 // io/calibrate.cpp: a calibration run that stopped before it could be measured says so
 // (it read as a Poisson target out of reach, or as a failure run past max_strain).
 TEST_CASE("tensile: calibrate names a run stopped by max_steps", "[tensile][cli]") {
