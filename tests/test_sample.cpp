@@ -840,6 +840,15 @@ TEST_CASE("sample: the geometric criteria name what a packing misses", "[sample]
   CHECK(criteria_misses(r, 0.0).empty());
   r.volume_fraction = std::nextafter(kFractionTolerance, 1.0);
   CHECK(criteria_misses(r, 0.0).size() == 1);
+  // Elements without a beam (histogram bin 0) are named; none, or only bonded ones, are not.
+  r.volume_fraction = 0.0;
+  r.elements = 1200;
+  r.cardinal_histogram = {0, 5, 1195};
+  CHECK(criteria_misses(r, 0.0).empty());
+  r.cardinal_histogram = {806, 0, 394};
+  m = criteria_misses(r, 0.0);
+  REQUIRE(m.size() == 1);
+  CHECK(m[0] == "806 of 1200 elements have no beam (not part of the bonded solid)");
 }
 
 TEST_CASE("sample: a sample beyond this machine's memory is refused with the sizes in GB",

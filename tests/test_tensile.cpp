@@ -209,7 +209,8 @@ TEST_CASE("tensile: E_M scales exactly with E_mu, nu_M does not move", "[tensile
 // increment that would cross it ends on it; the loading grips stop on it, with a record there
 // whatever test.check_interval), and a run stopped before its first record fits nothing (nan,
 // not a modulus of 0).
-TEST_CASE("tensile: the strain stops at max_strain; no record, no modulus", "[tensile]") {
+TEST_CASE("tensile: the strain stops at max_strain and a run without records has no modulus",
+          "[tensile]") {
   const OneThread one_thread;
   const Sample& s = small_sample();
   const auto strains = [&](const std::vector<std::string>& sets, TestResult& r) {

@@ -247,6 +247,15 @@ std::vector<std::string> criteria_misses(const SampleReport& r, double target_fr
                   100.0 * r.mean_overlap / r.radius_mean, 100.0 * kOverlapLimit);
     out.emplace_back(buf);
   }
+  // An element without a beam is no part of the bonded solid (it drifts free): a loose
+  // packing under cutoff or Delaunay bonding leaves some (contact bonding ties each to its
+  // nearest neighbour).
+  if (!r.cardinal_histogram.empty() && r.cardinal_histogram[0] > 0) {
+    std::snprintf(
+        buf, sizeof buf, "%lld of %lld elements have no beam (not part of the bonded solid)",
+        static_cast<long long>(r.cardinal_histogram[0]), static_cast<long long>(r.elements));
+    out.emplace_back(buf);
+  }
   return out;
 }
 
