@@ -186,7 +186,7 @@ const KeyDecl kKeys[] = {
     {"test.tolerance", K::number, D::none, "1e-4", "(0, 0.1]",
      "relaxation: equilibrium when the load changes and the grips disagree by less than this"},
     {"test.check_interval", K::integer, D::none, "200", "[1, inf)",
-     "relaxation: steps between equilibrium checks"},
+     "steps between equilibrium checks (relaxation) or between records (loading)"},
     {"test.max_relax_steps", K::integer, D::none, "200000", "[1, inf)",
      "relaxation: step budget of one increment (not converged: reported)"},
     {"test.stop_drop", K::number, D::none, "0.5", "(0, 1)",
