@@ -108,6 +108,21 @@ def child_failed(message, rc):
     sys.exit(rc if rc in (2, 3, 4) else 1)
 
 
+def child_pids(pid):
+    """The processes whose parent is pid (Linux /proc)."""
+    out = []
+    with contextlib.suppress(OSError):
+        for entry in os.listdir("/proc"):
+            if not entry.isdigit():
+                continue
+            with contextlib.suppress(OSError, ValueError, IndexError):
+                with open(f"/proc/{entry}/stat") as f:
+                    # pid (comm) state ppid ...: comm may hold spaces, so split after ')'
+                    if int(f.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(int(entry))
+    return out
+
+
 def run_main(main, name):
     """Runs main(). Anything it did not foresee (a truncated CSV, a damaged HDF5 or YAML file,
     an output path that cannot be written) ends with one line and exit code 2 instead of a
@@ -115,6 +130,11 @@ def run_main(main, name):
     like SIGINT with 130, through an exception, so that the granosim command it waits for
     (subprocess.run) is killed with it instead of running on alone."""
     def terminated(signum, frame):
+        # The children first (granosim runs started by worker threads too, which the
+        # exception does not reach): each ends its run as interrupted.
+        for pid in child_pids(os.getpid()):
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGTERM)
         raise SystemExit(143)
     signal.signal(signal.SIGTERM, terminated)
     try:

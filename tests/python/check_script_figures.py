@@ -930,9 +930,12 @@ elif a[0] == "run":
     import threading
     import time
 
-    def sleeper():
+    def sleeper():  # one command waited for in the main thread, one in a worker thread
+        import concurrent.futures
         threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGTERM)).start()
-        subprocess.run(["sleep", "30"])
+        with concurrent.futures.ThreadPoolExecutor(1) as pool:
+            pool.submit(subprocess.run, ["sleep", "30"])
+            subprocess.run(["sleep", "30"])
     t0 = time.monotonic()
     try:
         script_cli.run_main(sleeper, "sleeper")
@@ -943,7 +946,8 @@ elif a[0] == "run":
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
     waited = time.monotonic() - t0
     check(code == 143 and waited < 10.0,
-          f"run_main on SIGTERM: exit {code} after {waited:.1f} s (expected 143, the child killed)")
+          f"run_main on SIGTERM: exit {code} after {waited:.1f} s (expected 143, both children "
+          "killed)")
     check([script_cli.positive_int(t) for t in ("1", "16")] == [1, 16],
           "positive_int of whole numbers >= 1")
     for bad in ("0", "-2", "1.5", "two"):
