@@ -76,7 +76,7 @@ MechanicalTestStage::MechanicalTestStage(Simulation& sim, const TestSpec& spec,
   for (Index i : right_) grip_mass_[1] += sim.el.mass[static_cast<std::size_t>(i)];
   if (spec.method == LoadingMethod::relaxation) {
     increment_ = 1;
-    set_strain(sim, std::min(spec.increment, spec.max_strain), true);  // as every increment
+    set_strain(sim, capped(spec.increment), true);
   } else {
     start_loading(sim);
   }
@@ -219,15 +219,13 @@ void MechanicalTestStage::prescribe(Simulation& sim) {
     pending_increment_ = false;
     ++increment_;
     increment_start_ = sim.step;
-    // The last increment ends at test.max_strain, never beyond it.
-    set_strain(sim, std::min(static_cast<double>(increment_) * spec_.increment, spec_.max_strain),
-               true);
+    set_strain(sim, capped(static_cast<double>(increment_) * spec_.increment), true);
     return;
   }
   if (spec_.method == LoadingMethod::loading) {
     // Grips move with the nominal strain rate (their velocities: set_strain, constrain), up
     // to test.max_strain, where after_forces stops the test at once.
-    set_strain(sim, std::min(spec_.strain_rate * sim.time, spec_.max_strain), false);
+    set_strain(sim, capped(spec_.strain_rate * sim.time), false);
   } else if (free_axial) {
     set_strain(sim, lambda_, false);  // the grips at their new axial positions
   }
@@ -299,15 +297,14 @@ void MechanicalTestStage::after_forces(Simulation& sim) {
     if (peak_ > 0.0 && r.stress < spec_.stop_drop * peak_ && cracked(sim)) {
       done_ = true;
       done_reason_ = "test_failure";
-    } else if (lambda_ >= spec_.max_strain - 1e-15) {
+    } else if (at_max_strain()) {
       done_ = true;
       done_reason_ = "test_max_strain";
     }
   };
-  const bool at_max_strain = lambda_ >= spec_.max_strain - 1e-15;
   if (spec_.method == LoadingMethod::loading) {
     // A record every check_interval steps, and one at max_strain, whatever the step.
-    if (sim.step % spec_.check_interval != 0 && !at_max_strain) return;
+    if (sim.step % spec_.check_interval != 0 && !at_max_strain()) return;
     const TestRecord r = measure(sim);
     records_.push_back(r);
     finish_if_failed(r);

@@ -17,6 +17,7 @@
 // broken (dynamic oscillations before any damage never end a test).
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,10 @@ class MechanicalTestStage : public Stage {
   double grip_load(const Simulation& sim, bool right_grip) const;
 
  private:
+  // The nominal strain never passes test.max_strain: the increment (or loading step) that
+  // would cross it ends on it, and the test stops there.
+  double capped(double lambda) const { return std::min(lambda, spec_.max_strain); }
+  bool at_max_strain() const { return lambda_ >= spec_.max_strain - 1e-15; }
   void set_strain(Simulation& sim, double lambda, bool affine_guess);
   TestRecord measure(const Simulation& sim) const;
   double grip_angle(double lambda) const;  // rotation of the right grip (left: opposite)
